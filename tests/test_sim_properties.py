@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from emtp_bench.sim import World, transition
 from emtp_bench.sim.actions import Action
 from emtp_bench.sim.state import FLOOR, HELD
+from emtp_bench.sim.world import displaced, displaced_objects
 
 STEP = {0: (0, 1), 90: (1, 0), 180: (0, -1), 270: (-1, 0)}
 # navigation codes weighted towards MoveAhead (collisions), Stop rarely
@@ -138,6 +139,8 @@ def check_step(world, prev, state, joint, results):
     n_obj = len(world.object_ids)
     navigable = {tuple(int(v) for v in c) for c in world.scene.cells}
     assert state.step == prev.step + 1
+    # the level-by-level set of moved objects equals the per-object definition
+    assert displaced_objects(state) == tuple(k for k in range(n_obj) if displaced(state, k))
     # agents: on navigable cells, never two on one cell
     decoded = [world.grid.decode(a.pose) for a in state.agents]
     cells = [(i, j) for i, j, _ in decoded]

@@ -174,10 +174,17 @@ class NavGrid:
 
     def cell_index(self, i: int, j: int) -> int:
         """Cell index of grid cell ``(i, j)``; :class:`NotNavigableError` if it is not navigable."""
-        index = int(self.cell_indices(np.array([[i, j]]))[0])
+        index = self._index_of_cell.get((i, j))
+        if index is not None:
+            return index
+        index = int(self.cell_indices(np.array([[i, j]]))[0])  # validates the type
         if index < 0:
             raise NotNavigableError((i, j))
         return index
+
+    @cached_property
+    def _index_of_cell(self) -> dict[tuple[int, int], int]:
+        return {(int(i), int(j)): n for n, (i, j) in enumerate(self.cells)}
 
     def cell_xz(self, cell_index: ArrayLike) -> np.ndarray:
         """Position ``(x, z)`` in metres of one cell index (shape (2,)) or of an array of them."""

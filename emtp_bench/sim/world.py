@@ -41,12 +41,29 @@ def displaced(state: WorldState, k: int) -> bool:
     return False
 
 
-def displaced_objects(state: WorldState) -> list[int]:
+def displaced_objects(state: WorldState) -> tuple[int, ...]:
     """Every object that is carried or no longer where it started (directly or through
-    its supports), in index order; empty until something has been picked up."""
-    if max(state.put_step, default=-1) < 0 and HELD not in state.parent:
-        return []
-    return [k for k in range(len(state.parent)) if displaced(state, k)]
+    its supports), in index order; empty until something has been picked up.
+
+    Equal to ``[k for k in range(n) if displaced(state, k)]``: the objects put or held,
+    then, level by level, whatever rests on one of them. Memoised on the object facts, as
+    every agent's observation and action mask asks it of the same state."""
+    return _moved(state.put_step, state.parent)
+
+
+@functools.lru_cache(maxsize=16)
+def _moved(put: tuple[int, ...], parent: tuple[int, ...]) -> tuple[int, ...]:
+    if max(put, default=-1) < 0 and HELD not in parent:
+        return ()
+    moved = {k for k, (s, p) in enumerate(zip(put, parent, strict=True)) if s >= 0 or p == HELD}
+    resting = [k for k, p in enumerate(parent) if p >= 0 and k not in moved]
+    for _ in range(_MAX_DEPTH):
+        grown = [k for k in resting if parent[k] in moved]
+        if not grown:
+            break
+        moved.update(grown)
+        resting = [k for k in resting if k not in moved]
+    return tuple(sorted(moved))
 
 
 def anchor(state: WorldState, k: int) -> int | None:
