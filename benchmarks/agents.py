@@ -16,8 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from emtp_bench.policy import SplitEpisodes
 from reference_agents.registry import LISTED
-from reference_agents.runner import SplitEpisodes, run_split
+from reference_agents.runner import run_split
 
 
 def main() -> None:

@@ -1,11 +1,10 @@
 """Run a policy on a split's episodes through the PettingZoo environment and write a
 submission (JSONL, one line per episode, sorted by episode id, byte-identical across runs
-and worker counts)."""
+and worker counts). Episodes come from :class:`emtp_bench.policy.SplitEpisodes` and are
+rolled out by :func:`emtp_bench.policy.run_episode`."""
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -14,87 +13,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import emtp_bench
 from emtp_bench import EmtpError
-from emtp_bench.kb.store import KnowledgeBase
-from emtp_bench.scoring.split import SplitData
+from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
 from emtp_bench.scoring.submission import validate
-from emtp_bench.sim.env import EmtpParallelEnv
-from reference_agents.team import EpisodeContext, Policy, make_policy
-
-PolicyFactory = Callable[[], Policy]
-
-
-def episode_seed(episode_id: str) -> int:
-    """The per-episode seed of every random choice an agent makes."""
-    return int.from_bytes(hashlib.sha256(episode_id.encode()).digest()[:8], "little")
-
-
-def _instructions(split_dir: Path) -> dict[str, str]:
-    try:
-        frame = emtp_bench.load(split_dir.parent, split_dir.name, "episodes")
-    except EmtpError:
-        import pandas as pd
-
-        frame = pd.read_parquet(
-            split_dir / "episodes.parquet", columns=["episode_id", "instruction"]
-        )
-    return dict(zip(frame["episode_id"], frame["instruction"], strict=True))
-
-
-class SplitEpisodes:
-    """A split's episodes as :class:`EpisodeContext` objects (worlds cached per scene)."""
-
-    def __init__(self, split_dir: Path | str):
-        self.path = Path(split_dir)
-        self.split = SplitData(self.path)
-        self.instructions = _instructions(self.path)
-        kb_dir = self.path.parent / "kb"
-        self.kb = KnowledgeBase.load(kb_dir) if kb_dir.is_dir() else KnowledgeBase.bundled()
-
-    @property
-    def episode_ids(self) -> list[str]:
-        return sorted(self.split.episodes)
-
-    def context(self, episode_id: str) -> EpisodeContext:
-        info = self.split.episodes[episode_id]
-        return EpisodeContext(
-            episode_id=episode_id,
-            spec=self.split.spec(episode_id),
-            world=self.split.world_of(info),
-            instruction=self.instructions[episode_id],
-            kb=self.kb,
-            seed=episode_seed(episode_id),
-        )
-
-
-def run_episode(context: EpisodeContext, policy: Policy) -> dict[str, Any]:
-    """Roll ``policy`` out on one episode; the submission line as a dict."""
-    env = EmtpParallelEnv(context.spec, communication=policy.communication, world=context.world)
-    observations, _ = env.reset()
-    policy.reset(context, env)
-    names = env.possible_agents
-    object_ids = context.world.object_ids
-    rows: list[list[str | None]] = []
-    while env.agents:
-        live = {name: observations[name] for name in env.agents}
-        actions, messages = policy.act(live)
-        row: list[str | None] = [None] * len(names)
-        for n, name in enumerate(names):
-            if name in env.agents:
-                row[n] = env.decode_action(actions[name]).text(object_ids)
-        observations, _, _, _, _ = env.step(actions, messages=messages or None)
-        rows.append(row)
-    line: dict[str, Any] = {"episode_id": context.episode_id, "actions": rows}
-    diagnostics = getattr(policy, "diagnostics", None)
-    if diagnostics is not None:
-        line.update(diagnostics())
-    return line
-
-
-def dump_line(line: dict[str, Any]) -> str:
-    return json.dumps(line, separators=(",", ":"), ensure_ascii=True) + "\n"
-
+from reference_agents.team import make_policy
 
 # workers -------------------------------------------------------------------------------------
 _WORKER: dict[str, Any] = {}
@@ -111,7 +33,7 @@ def _run_chunk(task: tuple[str, Sequence[str]]) -> list[tuple[str, str]]:
     out = []
     for episode_id in episode_ids:
         policy = make_policy(agent, reader=_WORKER["reader"])
-        out.append((episode_id, dump_line(run_episode(episodes.context(episode_id), policy))))
+        out.append((episode_id, submission_text(run_episode(episodes.context(episode_id), policy))))
     return out
 
 

@@ -8,48 +8,14 @@ decentralised even though one object drives it. ``RandomActions`` is the floor b
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any, Protocol
-
 import numpy as np
 
-from emtp_bench.kb.store import KnowledgeBase
-from emtp_bench.sim.episode import EpisodeSpec
+from emtp_bench.policy import EpisodeContext, Policy
 from reference_agents.controller import AgentController, Setup
 from reference_agents.decomposition import goal_receptacle, task_model
 from reference_agents.instruction import ParsedTask, parse_instruction
 from reference_agents.prior import instances_of, prior_of
 from reference_agents.registry import AgentConfig, parse_agent
-
-
-@dataclass(frozen=True)
-class EpisodeContext:
-    """What a policy is given for an episode. ``spec.goal`` is for oracle agents only; the
-    others read the instruction, the static world (floor plan, and instance tables only for
-    instances they have seen) and their observations."""
-
-    episode_id: str
-    spec: EpisodeSpec
-    world: Any  # emtp_bench.sim.World
-    instruction: str
-    kb: KnowledgeBase
-    seed: int
-
-    @property
-    def n_agents(self) -> int:
-        return self.spec.n_agents
-
-
-class Policy(Protocol):
-    name: str
-    communication: bool
-
-    def reset(self, context: EpisodeContext, env) -> None: ...
-
-    def act(
-        self, observations: Mapping[str, Mapping[str, Any]]
-    ) -> tuple[dict[str, int], dict[str, str]]: ...
 
 
 class PlannerTeam:
@@ -152,4 +118,4 @@ def make_policy(name: str, reader: str = "auto") -> Policy:
     return PlannerTeam(config, reader=reader)
 
 
-__all__ = ["EpisodeContext", "PlannerTeam", "Policy", "RandomActions", "make_policy"]
+__all__ = ["PlannerTeam", "RandomActions", "make_policy"]

@@ -12,13 +12,14 @@ import pytest
 
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import load_recipe
+from emtp_bench.policy import SplitEpisodes
 from emtp_bench.scoring.score import score
-from reference_agents.checks import AgentCheckError, check_agent
+from emtp_bench.testing import AgentCheckError, check_agent
 from reference_agents.cli import main
 from reference_agents.instruction import parse_rules
 from reference_agents.messages import MESSAGE_LIMIT, Outbox
 from reference_agents.registry import LISTED, UnknownAgentError, parse_agent
-from reference_agents.runner import SplitEpisodes, run_split
+from reference_agents.runner import run_split
 from reference_agents.team import make_policy
 
 REPO = Path(__file__).resolve().parents[1]
@@ -169,6 +170,7 @@ ALLOWED = (
     "emtp_bench.nav",
     "emtp_bench.kb.store",
     "emtp_bench.tasks",
+    "emtp_bench.policy",
 )
 
 

@@ -9,8 +9,9 @@ from split_fixture import OPTIMAL, build_split
 from tiny_build import tiny_build
 
 from emtp_bench import make_env
+from emtp_bench.policy import SplitEpisodes, run_episode
 from emtp_bench.scoring.split import SplitData
-from emtp_bench.testing import check_env, check_submission
+from emtp_bench.testing import AgentCheckError, check_agent, check_env, check_submission
 
 
 def test_check_env_passes_on_the_corridor(tmp_path):
@@ -50,3 +51,68 @@ def test_observation_keys_present(tmp_path, key):
     env = make_env(split.spec("heat-bread"))
     obs, _ = env.reset()
     assert key in obs["agent_0"]
+
+
+class StopAtOnce:
+    """The shortest valid policy: every agent stops on its first step."""
+
+    name = "stop"
+    communication = False
+
+    def reset(self, context, env):
+        self.stop = env.encode_action(env.decode_action(4))
+
+    def act(self, observations):
+        return {n: self.stop for n in observations}, {}
+
+
+class Broken(StopAtOnce):
+    def __init__(self, flaw: str):
+        self.flaw = flaw
+
+    def act(self, observations):
+        actions, _ = super().act(observations)
+        first = sorted(observations)[0]
+        if self.flaw == "raises":
+            raise RuntimeError("lost track of the map")
+        if self.flaw == "missing":
+            del actions[first]
+        if self.flaw == "stranger":
+            actions["agent_9"] = 0
+        if self.flaw == "bool":
+            actions[first] = True
+        if self.flaw == "silent-channel":
+            return actions, {first: "{}"}
+        return actions, {}
+
+
+def test_check_agent_passes_a_valid_policy_and_returns_its_lines(tmp_path_factory):
+    dataset, _ = tiny_build(tmp_path_factory)
+    result = check_agent(StopAtOnce, dataset / "test_unseen", n_episodes=2)
+    assert len(result.episodes) == 2 and result.steps == [1, 1]
+    episodes = SplitEpisodes(dataset / "test_unseen")
+    line = run_episode(episodes.context(result.episodes[0]), StopAtOnce())
+    assert json.loads(result.lines[0]) == line
+
+
+@pytest.mark.parametrize(
+    "flaw, expected",
+    [
+        ("raises", "the agent raised RuntimeError: lost track of the map"),
+        ("missing", "no action for active agent agent_0"),
+        ("stranger", "action for agent_9, which is not acting"),
+        ("bool", "action True of agent_0 is outside the action space"),
+        ("silent-channel", "agent_0 sent a message without communication"),
+    ],
+)
+def test_check_agent_names_each_flaw(tmp_path_factory, flaw, expected):
+    dataset, _ = tiny_build(tmp_path_factory)
+    with pytest.raises(AgentCheckError) as info:
+        check_agent(lambda: Broken(flaw), dataset / "test_unseen", n_episodes=1)
+    assert any(expected in p for p in info.value.problems), info.value.problems
+
+
+def test_check_agent_rejects_unknown_episode_ids(tmp_path_factory):
+    dataset, _ = tiny_build(tmp_path_factory)
+    with pytest.raises(AgentCheckError, match="unknown episode id 'nope'"):
+        check_agent(StopAtOnce, dataset / "test_unseen", episode_ids=["nope"])

@@ -1,0 +1,42 @@
+"""One rollout of a policy through the PettingZoo environment, as a submission line."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from emtp_bench.policy.context import EpisodeContext
+from emtp_bench.policy.protocol import Policy
+from emtp_bench.sim.env import EmtpParallelEnv
+
+
+def action_row(env: EmtpParallelEnv, actions: dict[str, int]) -> list[str | None]:
+    """The submission row of one step: each agent's action text, ``None`` once stopped."""
+    object_ids = env.world.object_ids
+    return [
+        env.decode_action(actions[name]).text(object_ids) if name in env.agents else None
+        for name in env.possible_agents
+    ]
+
+
+def run_episode(context: EpisodeContext, policy: Policy) -> dict[str, Any]:
+    """Roll ``policy`` out on one episode; the submission line as a dict (with the
+    policy's ``diagnostics()`` merged in when it has them)."""
+    env = EmtpParallelEnv(context.spec, communication=policy.communication, world=context.world)
+    observations, _ = env.reset()
+    policy.reset(context, env)
+    rows: list[list[str | None]] = []
+    while env.agents:
+        actions, messages = policy.act({name: observations[name] for name in env.agents})
+        rows.append(action_row(env, actions))
+        observations, _, _, _, _ = env.step(actions, messages=messages or None)
+    line: dict[str, Any] = {"episode_id": context.episode_id, "actions": rows}
+    diagnostics = getattr(policy, "diagnostics", None)
+    if diagnostics is not None:
+        line.update(diagnostics())
+    return line
+
+
+def submission_text(line: dict[str, Any]) -> str:
+    """A submission line as compact ASCII JSON with its newline."""
+    return json.dumps(line, separators=(",", ":"), ensure_ascii=True) + "\n"
