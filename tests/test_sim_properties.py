@@ -18,7 +18,13 @@ from hypothesis import strategies as st
 from emtp_bench.sim import World, transition
 from emtp_bench.sim.actions import Action
 from emtp_bench.sim.state import FLOOR, HELD
-from emtp_bench.sim.world import displaced, displaced_objects
+from emtp_bench.sim.world import (
+    _walk_to_anchor,
+    anchor,
+    displaced,
+    displaced_objects,
+    moved_anchors,
+)
 
 STEP = {0: (0, 1), 90: (1, 0), 180: (0, -1), 270: (-1, 0)}
 # navigation codes weighted towards MoveAhead (collisions), Stop rarely
@@ -141,6 +147,10 @@ def check_step(world, prev, state, joint, results):
     assert state.step == prev.step + 1
     # the level-by-level set of moved objects equals the per-object definition
     assert displaced_objects(state) == tuple(k for k in range(n_obj) if displaced(state, k))
+    assert [anchor(state, k) for k in range(n_obj)] == [
+        _walk_to_anchor(state, k) for k in range(n_obj)
+    ]
+    assert list(moved_anchors(state)) == list(displaced_objects(state))
     # agents: on navigable cells, never two on one cell
     decoded = [world.grid.decode(a.pose) for a in state.agents]
     cells = [(i, j) for i, j, _ in decoded]

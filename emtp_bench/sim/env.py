@@ -35,7 +35,7 @@ from emtp_bench.sim.actions import CLEAN, PICKUP, PROCESSING, PUT, Action
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.observe import visible_mask
 from emtp_bench.sim.transition import RESULT_CODES, transition
-from emtp_bench.sim.world import World, displaced_objects
+from emtp_bench.sim.world import World, moved_anchors
 
 N_NAV = 5
 N_INTERACT = CLEAN - PICKUP + 1
@@ -143,13 +143,12 @@ class EmtpParallelEnv(ParallelEnv):
 
     def _in_reach(self, pose: int) -> list[int]:
         """Objects that can be acted on from ``pose`` now (moved objects where they rest)."""
-        state = self.world_state
-        moved = displaced_objects(state)
+        moved = moved_anchors(self.world_state)
         if not moved:
             return list(self._reach[pose])
-        moved_set = set(moved)
-        out = [k for k in self._reach[pose] if k not in moved_set]
-        out.extend(k for k in moved if pose in self.world.poses_now(state, k))
+        poses = self.world.poses
+        out = [k for k in self._reach[pose] if k not in moved]
+        out.extend(k for k, a in moved.items() if a is not None and pose in poses[a])
         return out
 
     def _observe(self, agent: int) -> dict[str, Any]:

@@ -8,19 +8,18 @@ from typing import Any
 import numpy as np
 
 from emtp_bench.sim.state import WorldState
-from emtp_bench.sim.world import World, anchor, displaced_objects
+from emtp_bench.sim.world import World, anchor, moved_anchors
 
 
 def visible_mask(world: World, state: WorldState, agent: int) -> np.ndarray:
     """(n_objects,) bool: instances agent ``agent`` observes in ``state`` (carried objects
     are not listed; a moved object is seen where it now rests)."""
     row = world.visibility[state.agents[agent].pose]
-    moved = displaced_objects(state)
+    moved = moved_anchors(state)
     if not moved:
         return row
     mask = row.copy()
-    for k in moved:
-        a = anchor(state, k)
+    for k, a in moved.items():
         mask[k] = False if a is None else row[a]
     return mask
 

@@ -69,7 +69,26 @@ def _moved(put: tuple[int, ...], parent: tuple[int, ...]) -> tuple[int, ...]:
 def anchor(state: WorldState, k: int) -> int | None:
     """The undisplaced object whose starting place is where ``k`` now is (``None`` while
     carried): ``k`` itself until it or a support below it moves, else the first support
-    down the chain that has stayed in place."""
+    down the chain that has stayed in place. Memoised on immutable states (the transition
+    also asks it of its working view, whose facts are lists)."""
+    if type(state.parent) is not tuple or type(state.put_step) is not tuple:
+        return _walk_to_anchor(state, k)
+    return _anchors(state.put_step, state.parent).get(k, k)
+
+
+def moved_anchors(state: WorldState) -> dict[int, int | None]:
+    """``{k: anchor(state, k)}`` for every displaced object, in index order (every other
+    object is its own anchor). Memoised per state; callers must not modify it."""
+    return _anchors(state.put_step, state.parent)
+
+
+@functools.lru_cache(maxsize=16)
+def _anchors(put: tuple[int, ...], parent: tuple[int, ...]) -> dict[int, int | None]:
+    state = WorldState(0, (), parent, (), (), (), put)
+    return {k: _walk_to_anchor(state, k) for k in _moved(put, parent)}
+
+
+def _walk_to_anchor(state: WorldState, k: int) -> int | None:
     if carried(state, k):
         return None
     node = k
