@@ -104,9 +104,7 @@ class Goal:
         indices = [n for n, c in enumerate(self.clauses) if c.var == var]
         otype = self.clauses[indices[0]].object_type
         found = []
-        for k, t in enumerate(world.types):
-            if t != otype:
-                continue
+        for k in world.indices_of_type.get(otype, ()):
             times = {}
             for n in indices:
                 time = self._clause_time(world, state, self.clauses[n], k)

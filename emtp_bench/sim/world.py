@@ -187,6 +187,14 @@ class World:
         return NO_POSES if a is None else self.poses[a]
 
     @functools.cached_property
+    def indices_of_type(self) -> dict[str, tuple[int, ...]]:
+        """Object indices of each type, ascending."""
+        out: dict[str, list[int]] = {}
+        for k, t in enumerate(self.types):
+            out.setdefault(t, []).append(k)
+        return {t: tuple(ks) for t, ks in out.items()}
+
+    @functools.cached_property
     def visibility(self) -> np.ndarray:
         """(n_states, n_objects) bool: what an agent observes from each pose at the start."""
         from emtp_bench.scenes.geometry import visibility_matrix
