@@ -15,6 +15,7 @@ from typing import Any
 
 from emtp_bench.scoring.score import score
 from reference_agents.allocation import ALLOCATIONS
+from reference_agents.orderings import orderings_table
 from reference_agents.registry import TABLE_IV
 
 SETTINGS = ("easy", "hard")
@@ -133,6 +134,9 @@ def render(split_dir: Path, runs: Path) -> str:
         "## Table IV: single agent vs multi-agent",
         "",
         table_iv(scores),
+        "## The paper's orderings, cell by cell (setting x task type)",
+        "",
+        orderings_table(scores),
         "## Every run, overall",
         "",
         overall_table(scores),

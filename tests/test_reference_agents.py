@@ -18,6 +18,7 @@ from emtp_bench.testing import AgentCheckError, check_agent
 from reference_agents.cli import main
 from reference_agents.instruction import parse_rules
 from reference_agents.messages import MESSAGE_LIMIT, Outbox
+from reference_agents.orderings import CLAIMS, orderings_table, tally
 from reference_agents.registry import LISTED, UnknownAgentError, parse_agent
 from reference_agents.runner import run_split
 from reference_agents.team import make_policy
@@ -114,6 +115,7 @@ def test_report_renders_both_tables_and_a_chart(tiny: Path, tmp_path: Path, caps
     assert header.count("SR") == 9 and header.count("SPL") == 9  # 3 types x 3 decompositions
     assert any(c.strip().replace(".", "").isdigit() for r in rows for c in r.split("|"))
     assert "Single-Agent" in text and "w/o Com." in text
+    assert "| multi-agent over single agent |" in text  # the orderings section
     assert (runs / "report.md").read_text() == text.split("written ")[0].rstrip("\n") + "\n"
     assert (runs / "report.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -202,3 +204,25 @@ def test_the_core_never_imports_reference_agents() -> None:
     for path in sorted((REPO / "emtp_bench").rglob("*.py")):
         for module, _ in _imports(path):
             assert not module.startswith("reference_agents"), f"{path} imports {module}"
+
+
+def _scores(cells: dict[str, float]) -> dict:
+    return {"by_setting_and_type": {k: {"SR": v, "SPL": v / 2} for k, v in cells.items()}}
+
+
+def test_orderings_count_holds_ties_and_failures_per_cell() -> None:
+    claim = next(c for c in CLAIMS if c.text == "DTD over FTD")
+    scores = {
+        "dtd-dta": _scores({"easy/I": 0.9, "easy/II": 0.5, "hard/I": 0.3}),
+        "ftd-dta": _scores({"easy/I": 0.4, "easy/II": 0.5, "hard/I": 0.6}),
+        "dtd-fta": _scores({"easy/I": 0.2}),  # ftd-fta missing: skipped
+    }
+    sr = tally(claim, scores, "SR")
+    assert sr == {
+        "holds": ["dtd-dta vs ftd-dta easy/I"],
+        "tie": ["dtd-dta vs ftd-dta easy/II"],
+        "fails": ["dtd-dta vs ftd-dta hard/I"],
+    }
+    table = orderings_table(scores)
+    assert "| DTD over FTD | 1 / 1 / 1 | 1 / 1 / 1 | dtd-dta vs ftd-dta hard/I |" in table
+    assert "FTA over Init" not in table  # no pair of that claim was run
