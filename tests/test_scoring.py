@@ -122,6 +122,23 @@ def test_attack_claimed_success_is_rejected(split, tmp_path):
     assert "unknown key(s) 'spl', 'success'" in text
 
 
+def test_diagnostics_are_kept_when_well_formed_and_named_per_step_when_not(split, tmp_path):
+    steps = one_agent(OPTIMAL)
+    good = line(
+        "heat-bread",
+        steps,
+        allocation=[["c0"]] * len(steps),
+        predicted_receptacles=["Microwave", None, ["Microwave", "StoveBurner"]],
+    )
+    assert run(split, tmp_path, good).scores["overall"]["SR"] == 1.0
+    bad = line("heat-bread", steps, allocation=[["c0"], "c1"], predicted_receptacles=[3])
+    text = _problems(split, tmp_path, bad)
+    assert "'allocation'[1]: expected a list of strings/nulls (one per agent), got 'c1'" in text
+    assert "'predicted_receptacles'[0]: expected a string, null or a list" in text
+    text = _problems(split, tmp_path, line("heat-bread", steps, allocation="c0"))
+    assert "'allocation' must be a list (per step), got str" in text
+
+
 def test_attack_actions_for_a_nonexistent_agent(split, tmp_path):
     text = _problems(split, tmp_path, line("heat-bread", [["Wait", "Wait"]]))
     assert "line 1 (episode heat-bread): step 0: expected a list of 1 actions" in text

@@ -133,11 +133,32 @@ def parse_actions(
     return joint_actions, problems
 
 
+def _strings_or_nulls(value: Any) -> bool:
+    return isinstance(value, list) and all(v is None or isinstance(v, str) for v in value)
+
+
 def _check_diagnostics(body: dict) -> list[str]:
+    """The optional diagnostics as ``schemas/submission.schema.json`` defines them: per
+    step, ``predicted_receptacles`` a string, null or list of those; ``allocation`` a list
+    of strings or nulls (one per agent). Only the first bad step of each is reported."""
     problems = []
-    for key in ("predicted_receptacles", "allocation"):
-        if key in body and not isinstance(body[key], list):
-            problems.append(f"'{key}' must be a list (per step)")
+    for key, item_ok, expected in (
+        (
+            "predicted_receptacles",
+            lambda v: v is None or isinstance(v, str) or _strings_or_nulls(v),
+            "a string, null or a list of strings/nulls",
+        ),
+        ("allocation", _strings_or_nulls, "a list of strings/nulls (one per agent)"),
+    ):
+        if key not in body:
+            continue
+        value = body[key]
+        if not isinstance(value, list):
+            problems.append(f"'{key}' must be a list (per step), got {type(value).__name__}")
+            continue
+        bad = next((t for t, item in enumerate(value) if not item_ok(item)), None)
+        if bad is not None:
+            problems.append(f"'{key}'[{bad}]: expected {expected}, got {value[bad]!r:.60}")
     return problems
 
 
