@@ -1,7 +1,8 @@
 """Hand-built scenes and a brute-force planner for the expert tests (tests/test_expert.py).
 
 Cells ``(i, j)`` have their centre at ``(0.25 i, 0.25 j)`` m; heading 0 faces +z (j + 1),
-90 faces +x (i + 1). Interaction poses come from ``with_interaction_poses``.
+90 faces +x (i + 1). The builders (``rect``, ``obj``, ``make_scene``) are
+those of ``sim_scenes``.
 
 ``bfs_cost`` is an independent reference: a plain breadth-first search over
 (cell, heading, stage) for one agent that knows nothing of the package's cost fields.
@@ -13,10 +14,9 @@ import itertools
 from collections import deque
 from collections.abc import Sequence
 
-import numpy as np
+from sim_scenes import make_scene, obj, rect
 
-from emtp_bench.scenes.geometry import with_interaction_poses
-from emtp_bench.scenes.model import ObjectInstance, Room, Scene, format_object_id
+from emtp_bench.scenes.model import Scene
 from emtp_bench.sim.rules import Rules
 from emtp_bench.tasks.spec import TaskSpec
 
@@ -31,51 +31,6 @@ RULES = Rules(
         }
     )
 )
-
-
-def rect(i0: int, i1: int, j0: int, j1: int) -> list[tuple[int, int]]:
-    return [(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)]
-
-
-def obj(
-    otype: str,
-    x: float,
-    z: float,
-    *,
-    y: float = 0.9,
-    pickupable: bool = False,
-    receptacle: bool = False,
-    parent: ObjectInstance | None = None,
-) -> ObjectInstance:
-    return ObjectInstance(
-        object_id=format_object_id(otype, x, y, z),
-        type=otype,
-        x=x,
-        y=y,
-        z=z,
-        pickupable=pickupable,
-        receptacle=receptacle,
-        openable=False,
-        parent=None if parent is None else parent.object_id,
-        room=0,
-    )
-
-
-def make_scene(scene_id: str, cells, footprint, objects) -> Scene:
-    cells = np.array(sorted(set(cells)), dtype=np.int32).reshape(-1, 2)
-    footprint = np.array(sorted(set(footprint)), dtype=np.int32).reshape(-1, 2)
-    scene = Scene(
-        scene_id,
-        "kitchen",
-        "procedural",
-        cells,
-        np.zeros(len(cells)),
-        footprint,
-        np.zeros(len(footprint)),
-        (Room(0, "kitchen", "kitchen"),),
-        objects=tuple(objects),
-    )
-    return with_interaction_poses(scene)
 
 
 def room_scene() -> Scene:

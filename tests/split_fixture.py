@@ -16,12 +16,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
+from sim_scenes import make_scene, obj, rect
 
 from emtp_bench.io.parquet import write_records
 from emtp_bench.records.episode import EpisodeRow
-from emtp_bench.scenes.geometry import with_interaction_poses
-from emtp_bench.scenes.model import ObjectInstance, Room, Scene
+from emtp_bench.scenes.model import Scene
 from emtp_bench.scenes.store import write_scenes
 from emtp_bench.sim.goals import Clause, Goal
 from emtp_bench.sim.rules import Rules
@@ -38,30 +37,15 @@ RULES = Rules(
 
 
 def corridor_scene() -> Scene:
-    cells = np.array([(0, j) for j in range(12)], dtype=np.int32)
-    footprint = np.array([(i, j) for i in range(-1, 3) for j in range(-1, 13)], dtype=np.int32)
-
-    def inst(oid, otype, x, y, z, pick, rec, opn, parent=None):
-        return ObjectInstance(oid, otype, x, y, z, pick, rec, opn, parent, 0)
-
+    counter = obj("CounterTop", 0.0, 1.5, receptacle=True)
     objects = (
-        inst(BREAD, "Bread", 0.0, 0.95, 1.5, True, False, False, COUNTER),
-        inst(COUNTER, "CounterTop", 0.0, 0.9, 1.5, False, True, False),
-        inst(MICROWAVE, "Microwave", 0.5, 1.1, 2.75, False, True, True),
-        inst(FRIDGE, "Fridge", 0.5, 1.0, 0.0, False, True, True),
+        obj("Bread", 0.0, 1.5, y=0.95, pickupable=True, parent=counter),
+        counter,
+        obj("Microwave", 0.5, 2.75, y=1.1, receptacle=True, openable=True),
+        obj("Fridge", 0.5, 0.0, y=1.0, receptacle=True, openable=True),
     )
-    scene = Scene(
-        "corridor-kitchen",
-        "kitchen",
-        "procedural",
-        cells,
-        np.zeros(len(cells)),
-        footprint,
-        np.zeros(len(footprint)),
-        (Room(0, "kitchen", "kitchen"),),
-        objects=objects,
-    )
-    return with_interaction_poses(scene)
+    cells = [(0, j) for j in range(12)]
+    return make_scene("corridor-kitchen", cells, rect(-1, 2, -1, 12), objects)
 
 
 def heat_goal(receptacles=("Microwave",)) -> Goal:
