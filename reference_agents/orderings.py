@@ -4,7 +4,8 @@ Each claim compares a better and a worse agent over the cells (setting x task ty
 every pair the claim covers (for "DTD over FTD": the pair dtd-X / ftd-X for each of the
 six allocations X). A cell counts as *holds* when the better agent's metric is strictly
 higher, *tie* when equal to the printed precision (0.1 percentage point), *fails*
-otherwise; cells missing from either run are skipped.
+otherwise. Cells where either run misses an episode (a partial run, ``--limit``) are
+skipped, since the scorer counts a missing episode as a failure.
 """
 
 from __future__ import annotations
@@ -54,7 +55,9 @@ CLAIMS = (
 
 def _value(scores: dict[str, Any], setting: str, task_type: str, metric: str) -> float | None:
     group = scores["by_setting_and_type"].get(f"{setting}/{task_type}")
-    return None if not group else round(100 * group[metric], 1)
+    if not group or group.get("missing", 0) > 0:
+        return None
+    return round(100 * group[metric], 1)
 
 
 def tally(claim: Claim, scores: dict[str, dict[str, Any]], metric: str) -> dict[str, list[str]]:

@@ -15,12 +15,10 @@ from typing import Any
 
 from emtp_bench.scoring.score import score
 from reference_agents.allocation import ALLOCATIONS
-from reference_agents.orderings import orderings_table
+from reference_agents.orderings import DECOMPOSITIONS as TD_ORDER
+from reference_agents.orderings import SETTINGS, TYPES, orderings_table
 from reference_agents.registry import TABLE_IV
 
-SETTINGS = ("easy", "hard")
-TYPES = ("I", "II", "III")
-TD_ORDER = ("oracle", "ftd", "dtd")
 TD_NAMES = {"oracle": "Oracle-TD", "ftd": "FTD", "dtd": "DTD"}
 TA_NAMES = {
     "random": "Random",

@@ -206,8 +206,9 @@ def test_the_core_never_imports_reference_agents() -> None:
             assert not module.startswith("reference_agents"), f"{path} imports {module}"
 
 
-def _scores(cells: dict[str, float]) -> dict:
-    return {"by_setting_and_type": {k: {"SR": v, "SPL": v / 2} for k, v in cells.items()}}
+def _scores(cells: dict[str, float], missing: int = 0) -> dict:
+    groups = {k: {"SR": v, "SPL": v / 2, "missing": missing} for k, v in cells.items()}
+    return {"by_setting_and_type": groups}
 
 
 def test_orderings_count_holds_ties_and_failures_per_cell() -> None:
@@ -216,6 +217,7 @@ def test_orderings_count_holds_ties_and_failures_per_cell() -> None:
         "dtd-dta": _scores({"easy/I": 0.9, "easy/II": 0.5, "hard/I": 0.3}),
         "ftd-dta": _scores({"easy/I": 0.4, "easy/II": 0.5, "hard/I": 0.6}),
         "dtd-fta": _scores({"easy/I": 0.2}),  # ftd-fta missing: skipped
+        "dtd-init": _scores({"easy/I": 0.0}, missing=3),  # a partial run: skipped
     }
     sr = tally(claim, scores, "SR")
     assert sr == {
@@ -225,4 +227,4 @@ def test_orderings_count_holds_ties_and_failures_per_cell() -> None:
     }
     table = orderings_table(scores)
     assert "| DTD over FTD | 1 / 1 / 1 | 1 / 1 / 1 | dtd-dta vs ftd-dta hard/I |" in table
-    assert "FTA over Init" not in table  # no pair of that claim was run
+    assert "FTA over Init" not in table  # its only pair has a partial run

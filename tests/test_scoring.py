@@ -128,13 +128,15 @@ def test_diagnostics_are_kept_when_well_formed_and_named_per_step_when_not(split
         "heat-bread",
         steps,
         allocation=[["c0"]] * len(steps),
-        predicted_receptacles=["Microwave", None, ["Microwave", "StoveBurner"]],
+        predicted_receptacles=["Microwave", None, ["StoveBurner"]],
     )
     assert run(split, tmp_path, good).scores["overall"]["SR"] == 1.0
     bad = line("heat-bread", steps, allocation=[["c0"], "c1"], predicted_receptacles=[3])
     text = _problems(split, tmp_path, bad)
-    assert "'allocation'[1]: expected a list of strings/nulls (one per agent), got 'c1'" in text
-    assert "'predicted_receptacles'[0]: expected a string, null or a list" in text
+    assert "'allocation'[1]: expected a list of 1 strings/nulls (one per agent), got 'c1'" in text
+    assert "'predicted_receptacles'[0]: expected a string, null or a list of 1" in text
+    two = line("heat-bread", steps, allocation=[["c0", "c1"]])
+    assert "'allocation'[0]: expected a list of 1" in _problems(split, tmp_path, two)
     text = _problems(split, tmp_path, line("heat-bread", steps, allocation="c0"))
     assert "'allocation' must be a list (per step), got str" in text
 

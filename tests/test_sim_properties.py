@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from emtp_bench.sim import World, transition
 from emtp_bench.sim.actions import Action
-from emtp_bench.sim.state import FLOOR, HELD
+from emtp_bench.sim.state import FLOOR, HELD, WorldState
 from emtp_bench.sim.world import (
     _walk_to_anchor,
     anchor,
@@ -324,3 +324,31 @@ def test_random_actions_on_a_real_floor_plan(floor_world, data):
     ]
     states, joints = run_and_check(data, world, starts, data.draw(st.integers(1, 40)))
     assert replay_states(world, starts, joints) == states
+
+
+def _facts(parent, put):
+    return WorldState(0, (), tuple(parent), (), (), (), tuple(put))
+
+
+def test_moved_objects_and_anchors_on_a_stack():
+    # 0 CounterTop, 1 Table (static); 2 Plate on the counter, 3 Apple on the plate
+    on_counter = _facts([FLOOR, FLOOR, 0, 2], [-1, -1, -1, -1])
+    assert displaced_objects(on_counter) == () and anchor(on_counter, 3) == 3
+    carried = _facts([FLOOR, FLOOR, HELD, 2], [-1, -1, -1, -1])
+    assert displaced_objects(carried) == (2, 3)
+    assert anchor(carried, 3) is None and anchor(carried, 1) == 1
+    put_on_table = _facts([FLOOR, FLOOR, 1, 2], [-1, -1, 5, -1])
+    assert dict(moved_anchors(put_on_table)) == {2: 1, 3: 1}  # both rest where the table is
+    with pytest.raises(TypeError):
+        moved_anchors(put_on_table)[3] = 0  # the memoised view is read-only
+
+
+def test_moved_objects_on_a_chain_deeper_than_the_walk_limit():
+    n = 40  # object k rests on k - 1; object 0 was put somewhere
+    state = _facts([FLOOR] + list(range(n - 1)), [3] + [-1] * (n - 1))
+    expected = tuple(k for k in range(n) if displaced(state, k))
+    assert expected == tuple(range(32))  # displaced() walks k and 31 supports
+    assert displaced_objects(state) == expected
+    working = state._replace(parent=list(state.parent), put_step=list(state.put_step))
+    assert displaced_objects(working) == expected  # the transition's list-valued view
+    assert list(moved_anchors(working)) == list(expected)

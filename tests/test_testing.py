@@ -83,7 +83,24 @@ class Broken(StopAtOnce):
             actions[first] = True
         if self.flaw == "silent-channel":
             return actions, {first: "{}"}
+        if self.flaw == "actions-only":
+            return actions
+        if self.flaw == "steps-itself":
+            self.env.step(actions)
         return actions, {}
+
+    def reset(self, context, env):
+        super().reset(context, env)
+        self.env = env
+
+    def diagnostics(self):
+        if self.flaw == "bad-diagnostics":
+            return {"actions": []}
+        return {}
+
+
+class Unnamed(StopAtOnce):
+    name = None
 
 
 def test_check_agent_passes_a_valid_policy_and_returns_its_lines(tmp_path_factory):
@@ -103,6 +120,9 @@ def test_check_agent_passes_a_valid_policy_and_returns_its_lines(tmp_path_factor
         ("stranger", "action for agent_9, which is not acting"),
         ("bool", "action True of agent_0 is outside the action space"),
         ("silent-channel", "agent_0 sent a message without communication"),
+        ("actions-only", "act() must return (actions, messages)"),
+        ("steps-itself", "the policy stepped or reset the environment itself"),
+        ("bad-diagnostics", "diagnostics() may not set ['actions']"),
     ],
 )
 def test_check_agent_names_each_flaw(tmp_path_factory, flaw, expected):
@@ -116,3 +136,35 @@ def test_check_agent_rejects_unknown_episode_ids(tmp_path_factory):
     dataset, _ = tiny_build(tmp_path_factory)
     with pytest.raises(AgentCheckError, match="unknown episode id 'nope'"):
         check_agent(StopAtOnce, dataset / "test_unseen", episode_ids=["nope"])
+
+
+def test_check_agent_names_a_policy_without_its_attributes(tmp_path_factory):
+    dataset, _ = tiny_build(tmp_path_factory)
+    with pytest.raises(AgentCheckError, match="has no string attribute 'name'"):
+        check_agent(Unnamed, dataset / "test_unseen", n_episodes=1)
+
+
+def test_check_agent_refuses_to_check_nothing(tmp_path_factory):
+    dataset, _ = tiny_build(tmp_path_factory)
+    with pytest.raises(AgentCheckError, match="n_episodes must be at least 1"):
+        check_agent(StopAtOnce, dataset / "test_unseen", n_episodes=0)
+    with pytest.raises(AgentCheckError, match="episode_ids is empty"):
+        check_agent(StopAtOnce, dataset / "test_unseen", episode_ids=[])
+
+
+def test_check_agent_names_bad_messages(tmp_path_factory):
+    dataset, _ = tiny_build(tmp_path_factory)
+
+    class Talker(StopAtOnce):
+        communication = True
+
+        def act(self, observations):
+            actions, _ = super().act(observations)
+            first = sorted(observations)[0]
+            return actions, {first: '{"a": NaN}', "agent_7": "{}", "agent_1": "{\u0007}"}
+
+    with pytest.raises(AgentCheckError) as info:
+        check_agent(Talker, dataset / "test_unseen", n_episodes=1)
+    text = "\n".join(info.value.problems)
+    assert "message of agent_0 is not JSON" in text
+    assert "message from agent_7, which is not acting" in text

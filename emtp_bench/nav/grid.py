@@ -174,7 +174,10 @@ class NavGrid:
 
     def cell_index(self, i: int, j: int) -> int:
         """Cell index of grid cell ``(i, j)``; :class:`NotNavigableError` if it is not navigable."""
-        index = self._index_of_cell.get((i, j))
+        try:
+            index = self._index_of_cell.get((i, j))
+        except TypeError:  # unhashable (arrays): the validating path below decides
+            index = None
         if index is not None:
             return index
         index = int(self.cell_indices(np.array([[i, j]]))[0])  # validates the type

@@ -5,7 +5,7 @@ against it; ``reference_agents`` implements it."""
 
 from emtp_bench.policy.context import EpisodeContext, SplitEpisodes, episode_seed
 from emtp_bench.policy.protocol import Policy, PolicyFactory
-from emtp_bench.policy.rollout import action_row, run_episode, submission_text
+from emtp_bench.policy.rollout import action_row, episode_line, run_episode, submission_text
 
 __all__ = [
     "EpisodeContext",
@@ -13,6 +13,7 @@ __all__ = [
     "PolicyFactory",
     "SplitEpisodes",
     "action_row",
+    "episode_line",
     "episode_seed",
     "run_episode",
     "submission_text",

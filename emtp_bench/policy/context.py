@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from emtp_bench.errors import EmtpError
+from emtp_bench.errors import EmtpError, UnknownNameError
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.scoring.split import SplitData
 from emtp_bench.sim.episode import EpisodeSpec
@@ -65,7 +65,9 @@ class SplitEpisodes:
         return sorted(self.split.episodes)
 
     def context(self, episode_id: str) -> EpisodeContext:
-        info = self.split.episodes[episode_id]
+        info = self.split.episodes.get(episode_id)
+        if info is None:
+            raise UnknownNameError(f"episode of {self.path}", episode_id, self.split.episodes)
         return EpisodeContext(
             episode_id=episode_id,
             spec=self.split.spec(episode_id),

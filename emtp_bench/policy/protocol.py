@@ -13,7 +13,9 @@ if TYPE_CHECKING:
 class Policy(Protocol):
     """``reset`` is called once per episode after ``env.reset()``; ``act`` once per step
     with the observations of the acting agents and returns their action indices and, with
-    ``communication``, a JSON message (at most 256 characters) per agent."""
+    ``communication``, a JSON message (at most 256 printable characters) per agent. A
+    policy may also define ``diagnostics() -> dict`` (``predicted_receptacles``,
+    ``allocation``: per step lists), merged into its submission lines."""
 
     name: str
     communication: bool

@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from emtp_bench.errors import EmtpError
 from emtp_bench.policy.context import EpisodeContext
 from emtp_bench.policy.protocol import Policy
 from emtp_bench.sim.env import EmtpParallelEnv
+
+RESERVED_KEYS = ("episode_id", "actions")
 
 
 def action_row(env: EmtpParallelEnv, actions: dict[str, int]) -> list[str | None]:
@@ -19,9 +22,24 @@ def action_row(env: EmtpParallelEnv, actions: dict[str, int]) -> list[str | None
     ]
 
 
+def episode_line(episode_id: str, rows: list[list[str | None]], policy: Policy) -> dict[str, Any]:
+    """The submission line of a rollout: id, action rows, then the policy's optional
+    ``diagnostics()`` (which may not set the id or the actions)."""
+    line: dict[str, Any] = {"episode_id": episode_id, "actions": rows}
+    diagnostics = getattr(policy, "diagnostics", None)
+    if diagnostics is not None:
+        extra = diagnostics()
+        if not isinstance(extra, dict):
+            raise EmtpError(f"policy {policy.name!r}: diagnostics() must return a dict")
+        clash = sorted(set(extra) & set(RESERVED_KEYS))
+        if clash:
+            raise EmtpError(f"policy {policy.name!r}: diagnostics() may not set {clash}")
+        line.update(extra)
+    return line
+
+
 def run_episode(context: EpisodeContext, policy: Policy) -> dict[str, Any]:
-    """Roll ``policy`` out on one episode; the submission line as a dict (with the
-    policy's ``diagnostics()`` merged in when it has them)."""
+    """Roll ``policy`` out on one episode; the submission line as a dict."""
     env = EmtpParallelEnv(context.spec, communication=policy.communication, world=context.world)
     observations, _ = env.reset()
     policy.reset(context, env)
@@ -30,11 +48,7 @@ def run_episode(context: EpisodeContext, policy: Policy) -> dict[str, Any]:
         actions, messages = policy.act({name: observations[name] for name in env.agents})
         rows.append(action_row(env, actions))
         observations, _, _, _, _ = env.step(actions, messages=messages or None)
-    line: dict[str, Any] = {"episode_id": context.episode_id, "actions": rows}
-    diagnostics = getattr(policy, "diagnostics", None)
-    if diagnostics is not None:
-        line.update(diagnostics())
-    return line
+    return episode_line(context.episode_id, rows, policy)
 
 
 def submission_text(line: dict[str, Any]) -> str:

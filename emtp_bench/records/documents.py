@@ -64,7 +64,9 @@ SUBMISSION_JSON_SCHEMA: dict[str, Any] = {
         },
         "predicted_receptacles": {
             "type": "array",
-            "description": "diagnostics: per step, the receptacle type(s) the agents predict",
+            "description": (
+                "diagnostics: per step, the receptacle type the team predicts, or one per agent"
+            ),
             "items": {
                 "anyOf": [
                     {"type": ["string", "null"]},
@@ -74,7 +76,7 @@ SUBMISSION_JSON_SCHEMA: dict[str, Any] = {
         },
         "allocation": {
             "type": "array",
-            "description": "diagnostics: per step, per agent, the sub-task it works on",
+            "description": "diagnostics: per step, one entry per agent: the sub-task it works on",
             "items": {"type": "array", "items": {"type": ["string", "null"]}},
         },
     },

@@ -133,22 +133,27 @@ def parse_actions(
     return joint_actions, problems
 
 
-def _strings_or_nulls(value: Any) -> bool:
-    return isinstance(value, list) and all(v is None or isinstance(v, str) for v in value)
+def _strings_or_nulls(value: Any, n_agents: int) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == n_agents
+        and all(v is None or isinstance(v, str) for v in value)
+    )
 
 
-def _check_diagnostics(body: dict) -> list[str]:
+def _check_diagnostics(body: dict, n_agents: int) -> list[str]:
     """The optional diagnostics as ``schemas/submission.schema.json`` defines them: per
-    step, ``predicted_receptacles`` a string, null or list of those; ``allocation`` a list
-    of strings or nulls (one per agent). Only the first bad step of each is reported."""
+    step, ``predicted_receptacles`` a string, null or one string/null per agent;
+    ``allocation`` one string/null per agent. Only the first bad step of each is named."""
     problems = []
+    per_agent = f"a list of {n_agents} strings/nulls (one per agent)"
     for key, item_ok, expected in (
         (
             "predicted_receptacles",
-            lambda v: v is None or isinstance(v, str) or _strings_or_nulls(v),
-            "a string, null or a list of strings/nulls",
+            lambda v: v is None or isinstance(v, str) or _strings_or_nulls(v, n_agents),
+            f"a string, null or {per_agent}",
         ),
-        ("allocation", _strings_or_nulls, "a list of strings/nulls (one per agent)"),
+        ("allocation", lambda v: _strings_or_nulls(v, n_agents), per_agent),
     ):
         if key not in body:
             continue
@@ -213,7 +218,7 @@ def validate(path: Path, split) -> ValidatedSubmission:
             if not isinstance(body.get("actions"), list):
                 result.problems.append(f"{where}: 'actions' must be a list of joint actions")
                 continue
-            problems = _check_diagnostics(body)
+            problems = _check_diagnostics(body, info.n_agents)
             _, action_problems = parse_actions(
                 body, split.world_of(info), info.n_agents, info.max_steps
             )

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 
 import numpy as np
 
@@ -48,6 +49,8 @@ def displaced_objects(state: WorldState) -> tuple[int, ...]:
     Equal to ``[k for k in range(n) if displaced(state, k)]``: the objects put or held,
     then, level by level, whatever rests on one of them. Memoised on the object facts, as
     every agent's observation and action mask asks it of the same state."""
+    if type(state.parent) is not tuple or type(state.put_step) is not tuple:
+        return tuple(k for k in range(len(state.parent)) if displaced(state, k))
     return _moved(state.put_step, state.parent)
 
 
@@ -57,7 +60,7 @@ def _moved(put: tuple[int, ...], parent: tuple[int, ...]) -> tuple[int, ...]:
         return ()
     moved = {k for k, (s, p) in enumerate(zip(put, parent, strict=True)) if s >= 0 or p == HELD}
     resting = [k for k, p in enumerate(parent) if p >= 0 and k not in moved]
-    for _ in range(_MAX_DEPTH):
+    for _ in range(_MAX_DEPTH - 1):  # as deep as displaced() looks: k and 31 supports
         grown = [k for k in resting if parent[k] in moved]
         if not grown:
             break
@@ -76,16 +79,18 @@ def anchor(state: WorldState, k: int) -> int | None:
     return _anchors(state.put_step, state.parent).get(k, k)
 
 
-def moved_anchors(state: WorldState) -> dict[int, int | None]:
+def moved_anchors(state: WorldState) -> Mapping[int, int | None]:
     """``{k: anchor(state, k)}`` for every displaced object, in index order (every other
-    object is its own anchor). Memoised per state; callers must not modify it."""
+    object is its own anchor); a read-only view, memoised per immutable state."""
+    if type(state.parent) is not tuple or type(state.put_step) is not tuple:
+        return {k: _walk_to_anchor(state, k) for k in displaced_objects(state)}
     return _anchors(state.put_step, state.parent)
 
 
 @functools.lru_cache(maxsize=16)
-def _anchors(put: tuple[int, ...], parent: tuple[int, ...]) -> dict[int, int | None]:
+def _anchors(put: tuple[int, ...], parent: tuple[int, ...]) -> Mapping[int, int | None]:
     state = WorldState(0, (), parent, (), (), (), put)
-    return {k: _walk_to_anchor(state, k) for k in _moved(put, parent)}
+    return MappingProxyType({k: _walk_to_anchor(state, k) for k in _moved(put, parent)})
 
 
 def _walk_to_anchor(state: WorldState, k: int) -> int | None:
