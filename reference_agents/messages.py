@@ -19,9 +19,10 @@ import json
 from collections import deque
 from typing import Any
 
+from emtp_bench.sim.env import MESSAGE_LENGTH
 from reference_agents.knowledge import Knowledge
 
-MESSAGE_LIMIT = 256
+MESSAGE_LIMIT = MESSAGE_LENGTH  # what the environment delivers
 
 
 def _dump(body: dict[str, Any]) -> str:

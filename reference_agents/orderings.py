@@ -14,10 +14,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from reference_agents.allocation import ALLOCATIONS
+from reference_agents.registry import TD_NAMES
 
 SETTINGS = ("easy", "hard")
 TYPES = ("I", "II", "III")
-DECOMPOSITIONS = ("oracle", "ftd", "dtd")
+DECOMPOSITIONS = tuple(TD_NAMES)  # the paper's column order
 
 
 @dataclass(frozen=True)

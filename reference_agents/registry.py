@@ -33,7 +33,17 @@ class AgentConfig:
     single: bool = False
 
 
-TABLE_III = tuple(f"{td}-{ta}" for ta in ALLOCATIONS for td in ("oracle", "ftd", "dtd"))
+#: display names, decompositions in the paper's column order
+TD_NAMES = {"oracle": "Oracle-TD", "ftd": "FTD", "dtd": "DTD"}
+TA_NAMES = {
+    "random": "Random",
+    "init": "Init",
+    "fta": "FTA",
+    "dta": "DTA",
+    "oracle_fta": "Oracle-FTA",
+    "oracle_dta": "Oracle-DTA",
+}
+TABLE_III = tuple(f"{td}-{ta}" for ta in ALLOCATIONS for td in TD_NAMES)
 TABLE_IV = (
     "single-oracle",
     "oracle-oracle_fta-nocomm",
@@ -75,15 +85,8 @@ def describe(config: AgentConfig) -> str:
     """One line saying what an agent does."""
     if config.kind == "random":
         return "uniform random actions among those the action mask allows (never Stop)"
-    td = {"ftd": "FTD", "dtd": "DTD", "oracle": "Oracle-TD"}[config.decomposition]
-    ta = {
-        "random": "Random",
-        "init": "Init",
-        "fta": "FTA",
-        "dta": "DTA",
-        "oracle_fta": "Oracle-FTA",
-        "oracle_dta": "Oracle-DTA",
-    }[config.allocation]
+    td = TD_NAMES[config.decomposition]
+    ta = TA_NAMES[config.allocation]
     who = "one agent acting" if config.single else "three agents"
     if config.single:
         return f"{td} + {ta}, {who}"

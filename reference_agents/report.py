@@ -17,17 +17,8 @@ from emtp_bench.scoring.score import score
 from reference_agents.allocation import ALLOCATIONS
 from reference_agents.orderings import DECOMPOSITIONS as TD_ORDER
 from reference_agents.orderings import SETTINGS, TYPES, orderings_table
-from reference_agents.registry import TABLE_IV
+from reference_agents.registry import TA_NAMES, TABLE_IV, TD_NAMES
 
-TD_NAMES = {"oracle": "Oracle-TD", "ftd": "FTD", "dtd": "DTD"}
-TA_NAMES = {
-    "random": "Random",
-    "init": "Init",
-    "fta": "FTA",
-    "dta": "DTA",
-    "oracle_fta": "Oracle-FTA",
-    "oracle_dta": "Oracle-DTA",
-}
 TABLE_IV_NAMES = {
     "single-oracle": "Single-Agent (Oracle-TD, Oracle-FTA)",
     "oracle-oracle_fta-nocomm": "Multi-Agent w/o Com. (Oracle-TD, Oracle-FTA)",

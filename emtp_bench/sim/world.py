@@ -42,6 +42,11 @@ def displaced(state: WorldState, k: int) -> bool:
     return False
 
 
+def _immutable(state: WorldState) -> bool:
+    """Whether the object facts can key a memo (the transition's working view has lists)."""
+    return type(state.parent) is tuple and type(state.put_step) is tuple
+
+
 def displaced_objects(state: WorldState) -> tuple[int, ...]:
     """Every object that is carried or no longer where it started (directly or through
     its supports), in index order; empty until something has been picked up.
@@ -49,7 +54,7 @@ def displaced_objects(state: WorldState) -> tuple[int, ...]:
     Equal to ``[k for k in range(n) if displaced(state, k)]``: the objects put or held,
     then, level by level, whatever rests on one of them. Memoised on the object facts, as
     every agent's observation and action mask asks it of the same state."""
-    if type(state.parent) is not tuple or type(state.put_step) is not tuple:
+    if not _immutable(state):
         return tuple(k for k in range(len(state.parent)) if displaced(state, k))
     return _moved(state.put_step, state.parent)
 
@@ -74,7 +79,7 @@ def anchor(state: WorldState, k: int) -> int | None:
     carried): ``k`` itself until it or a support below it moves, else the first support
     down the chain that has stayed in place. Memoised on immutable states (the transition
     also asks it of its working view, whose facts are lists)."""
-    if type(state.parent) is not tuple or type(state.put_step) is not tuple:
+    if not _immutable(state):
         return _walk_to_anchor(state, k)
     return _anchors(state.put_step, state.parent).get(k, k)
 
@@ -82,7 +87,7 @@ def anchor(state: WorldState, k: int) -> int | None:
 def moved_anchors(state: WorldState) -> Mapping[int, int | None]:
     """``{k: anchor(state, k)}`` for every displaced object, in index order (every other
     object is its own anchor); a read-only view, memoised per immutable state."""
-    if type(state.parent) is not tuple or type(state.put_step) is not tuple:
+    if not _immutable(state):
         return {k: _walk_to_anchor(state, k) for k in displaced_objects(state)}
     return _anchors(state.put_step, state.parent)
 
