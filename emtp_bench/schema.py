@@ -2,7 +2,8 @@
 
 A persisted record is a frozen dataclass registered with :func:`record`. Each field is
 declared with :func:`col`, which stores its Arrow type and a one-line description in the
-field metadata. From that single definition this module derives
+field metadata (both live in :mod:`emtp_bench.records.declare`, so that the record modules
+never import this one). From that single definition this module derives
 
 * the Parquet/Arrow schema (:func:`arrow_schema`), used for every write, and
 * the JSON Schema (:func:`json_schema`), committed under ``schemas/`` and drift-tested.
@@ -22,40 +23,30 @@ from typing import Any, TypeVar
 import pyarrow as pa
 
 from emtp_bench.errors import SchemaDriftError, UnknownNameError
+from emtp_bench.records.declare import REGISTRY, col, record
+
+__all__ = [
+    "all_schema_texts",
+    "arrow_schema",
+    "check_schemas",
+    "col",
+    "columns_to_table",
+    "extra_schemas",
+    "from_table",
+    "json_schema",
+    "record",
+    "record_type",
+    "registered_tables",
+    "schema_text",
+    "to_table",
+    "write_schemas",
+]
 
 T = TypeVar("T")
 
-_REGISTRY: dict[str, type] = {}
+# the registry of declared records; ``col`` and ``record`` are part of this module's API
+_REGISTRY = REGISTRY
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
-
-
-def col(
-    arrow_type: pa.DataType, doc: str, *, nullable: bool = False, default: Any = dataclasses.MISSING
-):
-    """Declare a record field with its Arrow type and description."""
-    metadata = {"arrow": arrow_type, "doc": doc, "nullable": nullable}
-    if default is dataclasses.MISSING:
-        return dataclasses.field(metadata=metadata)
-    return dataclasses.field(default=default, metadata=metadata)
-
-
-def record(table: str, doc: str):
-    """Register a frozen dataclass as the row type of persisted table ``table``."""
-
-    def wrap(cls: type[T]) -> type[T]:
-        if not dataclasses.is_dataclass(cls):
-            raise TypeError(f"{cls.__name__} must be a dataclass")
-        for f in dataclasses.fields(cls):
-            if "arrow" not in f.metadata:
-                raise TypeError(f"{cls.__name__}.{f.name} has no Arrow type; declare it with col()")
-        cls.__table_name__ = table  # type: ignore[attr-defined]
-        cls.__table_doc__ = doc  # type: ignore[attr-defined]
-        if table in _REGISTRY and _REGISTRY[table] is not cls:
-            raise TypeError(f"table '{table}' registered twice")
-        _REGISTRY[table] = cls
-        return cls
-
-    return wrap
 
 
 def registered_tables() -> dict[str, type]:

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
+from emtp_bench.records.declare import col, record
 from emtp_bench.records.scene import POSE_TYPE
-from emtp_bench.schema import col, record
 
 
 def _list(t: pa.DataType) -> pa.DataType:

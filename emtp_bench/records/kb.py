@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
-from emtp_bench.schema import col, record
+from emtp_bench.records.declare import col, record
 
 SOURCE_DOC = (
     "where the row comes from: 'alfred' (attested in ALFRED) or 'prior' (AI2-THOR documentation)"

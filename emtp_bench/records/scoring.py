@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
-from emtp_bench.schema import col, record
+from emtp_bench.records.declare import col, record
 
 
 @record("results", "Per-episode outcome of replaying a submission.")

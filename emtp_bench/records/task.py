@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
+from emtp_bench.records.declare import col, record
 from emtp_bench.records.episode import GOAL_TYPE
-from emtp_bench.schema import col, record
 
 TASK_TYPES = ("I", "II", "III", "IV")  # IV: "tidy up", beyond the paper
 
