@@ -18,6 +18,12 @@ add a line here with the new values and why.
    support and the expert's joint allocation and placement relaxation: the tiny test split
    now holds 20 episodes instead of 23, (0.086957, 0.015564, 0.130435, 5877) ->
    (0.15, 0.019414, 0.25, 4556).
+6. One definition of a receptacle's preposition (tasks/spec.py CONTAINERS, used by
+   templates and paraphrases): Dresser takes "on" (ALFRED says "on the dresser" 998 times,
+   "in" 41), Pan and Toaster "in". Only instructions of tasks putting something on a
+   dresser or in a pan or toaster change; none of the tiny or default recipe's tasks does,
+   and the random submission never reads instructions: constants unchanged,
+   (0.15, 0.019414, 0.25, 4556).
 """
 
 from __future__ import annotations

@@ -36,15 +36,22 @@ NOUN_OVERRIDES = {
 }
 
 
-#: receptacle types one puts things *in* (the rest take things *on*)
+#: Receptacle types one puts things *in*; every other receptacle takes things *on*. The one
+#: definition of a receptacle's preposition, used by templates and paraphrases alike. Where
+#: people's usage is measurable it follows ALFRED's train descriptions ("in/into/inside" vs
+#: "on/onto/on top of" before the receptacle's name, task and step descriptions): Pan in 709
+#: / on 147, Pot 333 / 19, Bowl 594 / 20, Box 489 / 7, Drawer 1263 / 67, Safe 144 / 1, sink
+#: 6523 / 271, tub 955 / 50; Dresser on 998 / in 41 (its drawers are Drawer objects), so it
+#: is a surface. Toaster (one use in ALFRED) and LaundryHamper (none) take "in" as English
+#: does ("put the bread in the toaster").
 CONTAINERS = frozenset(
-    """Box Bowl Cabinet Cup Drawer Dresser Fridge GarbageCan LaundryHamper Microwave Mug Pot
-    Safe SinkBasin BathtubBasin Sink Bathtub Toaster""".split()
+    """Bathtub BathtubBasin Bowl Box Cabinet Cup Drawer Fridge GarbageCan LaundryHamper
+    Microwave Mug Pan Pot Safe Sink SinkBasin Toaster""".split()
 )
 
 
 def preposition(receptacle_type: str) -> str:
-    """'in' for containers, 'on' for surfaces."""
+    """'in' for :data:`CONTAINERS`, 'on' for surfaces (every other receptacle)."""
     return "in" if receptacle_type in CONTAINERS else "on"
 
 

@@ -28,7 +28,9 @@ from pathlib import Path
 
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.kb.triples import ACTIONS, PLACE_TASKS, PROCESS_TASKS, THROW_RECEPTACLE
+from emtp_bench.kb.vocab import PICKUPABLE
 from emtp_bench.rng import make_rng
+from emtp_bench.scenes.fixtures import fixture_of
 from emtp_bench.tasks.language.parser import InstructionParser, ParsedInstruction
 from emtp_bench.tasks.spec import PROCESS_ACTIONS, TIDY_OBJECTS, TaskSpec
 
@@ -46,6 +48,7 @@ class AlfredExample:
     actions: tuple[str, ...]
     object: str
     receptacle: str
+    scene_types: frozenset[str] = frozenset()  # types present in the trajectory's scene
 
 
 @dataclass
@@ -80,15 +83,23 @@ def alfred_examples(
 ) -> list[AlfredExample]:
     """Task descriptions of the heat/cool/clean/place trajectories of ``splits``."""
     from emtp_bench.alfred import AlfredCheckout, BadInputPolicy
+    from emtp_bench.alfred.layouts import read_layout
     from emtp_bench.alfred.reader import iter_trajectories
 
     checkout = AlfredCheckout(root)
     examples: list[AlfredExample] = []
+    fixed: dict[str, frozenset[str]] = {}
     for traj in iter_trajectories(checkout, list(splits), BadInputPolicy(on_bad)):
         if traj.task_type not in EVAL_TASKS or traj.pddl is None or not traj.pddl.parent_target:
             continue
         parent = traj.pddl.parent_target
         actions = expected_actions(traj.task_type, parent)
+        plan = traj.scene.floor_plan
+        if plan not in fixed:
+            layout = read_layout(checkout, traj.scene.scene_num)
+            fixed[plan] = frozenset(t for t in layout.object_types if t not in PICKUPABLE)
+        placed = frozenset(p.type.base for p in traj.scene.object_poses)
+        scene = fixed[plan] | placed
         for ann in traj.annotations:
             text = ann.task_desc.strip()
             if text:
@@ -101,6 +112,7 @@ def alfred_examples(
                         actions,
                         traj.pddl.object_target.base,
                         parent,
+                        scene,
                     )
                 )
     return examples
@@ -112,7 +124,10 @@ def score_example(example: AlfredExample, parsed: ParsedInstruction) -> dict[str
     destination = parsed.destination
     if destination is None and parsed.actions and parsed.actions[-1] == "throw":
         destination = THROW_RECEPTACLE  # "trash the potato": throwing names the bin
-    receptacle = destination == example.receptacle
+    # a Sink for a SinkBasin (a Bathtub for a BathtubBasin) is the same fixture
+    receptacle = destination is not None and fixture_of(destination) == fixture_of(
+        example.receptacle
+    )
     action = parsed.canonical_actions() == example.actions
     return {
         "object": obj,
@@ -123,12 +138,15 @@ def score_example(example: AlfredExample, parsed: ParsedInstruction) -> dict[str
 
 
 def evaluate_parser(
-    parser: InstructionParser, examples: Sequence[AlfredExample]
+    parser: InstructionParser, examples: Sequence[AlfredExample], grounded: bool = True
 ) -> tuple[Accuracy, list[tuple[AlfredExample, ParsedInstruction, dict[str, bool]]]]:
-    """Accuracy over ``examples`` and every (example, parse, verdict)."""
+    """Accuracy over ``examples`` and every (example, parse, verdict); ``grounded`` parses
+    each description with its scene's types (``False``: without any scene)."""
     acc = Accuracy()
     rows = []
-    for example, parsed in zip(examples, parser.parse_many(e.text for e in examples), strict=True):
+    scenes = [e.scene_types or None for e in examples] if grounded else None
+    parses = parser.parse_many([e.text for e in examples], scene_types=scenes)
+    for example, parsed in zip(examples, parses, strict=True):
         verdict = score_example(example, parsed)
         acc.n += 1
         tally = acc.by_task.setdefault(example.task_type, Counter())

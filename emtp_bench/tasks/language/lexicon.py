@@ -25,20 +25,26 @@ from emtp_bench.tasks.language.vocab import (
     ACTION_VERBS,
     ALTERNATE_NAMES,
     APPLIANCE_VERBS,
+    CLASS_WORDS,
     NOT_A_NAME,
     PIECE_WORDS,
     PLACE_VERBS,
     PUT_AWAY_VERBS,
     SPATIAL_WORDS,
     STATE_ADJECTIVES,
+    STATE_SYNONYMS,
     THROW_VERBS,
+    VERB_SYNONYMS,
     WRONG_NAMES,
+    gerund,
     participle,
 )
 from emtp_bench.tasks.spec import noun_of
 
 NAME_WEIGHT = 50  # a type's own name outweighs a phrase seen fewer times for another type
 INDEX_MIN_SHARE = 0.2  # P(type | phrase) a lexicon row needs to enter the noun index
+GROUNDED_MIN_SHARE = 0.02  # P(type | phrase) a row needs to name the type in a given scene
+GROUNDED_MIN_COUNT = 3
 VERB_MIN_SHARE = 0.3  # P(action | phrase) a verb needs to enter a paraphrase pool
 VERB_MIN_COUNT = 5
 NOUN_MIN_SHARE = 0.6  # P(type | phrase) a noun needs to enter a paraphrase pool
@@ -90,12 +96,23 @@ class LanguageLexicon:
         for action, phrases in ACTION_VERBS.items():
             for phrase in phrases:
                 self.verb_actions.setdefault(phrase, action)
+        for phrase, (action, _source) in VERB_SYNONYMS.items():
+            self.verb_actions.setdefault(phrase, action)
         self.verb_heads = frozenset(p.split()[0] for p in self.verb_actions)
         self.state_actions: dict[str, str] = dict(STATE_ADJECTIVES)
+        for word, (action, _source) in STATE_SYNONYMS.items():
+            self.state_actions.setdefault(word, action)
         for action in ("heat", "cool", "clean"):
             for phrase in ACTION_VERBS[action]:
                 if " " not in phrase:
                     self.state_actions.setdefault(participle(phrase), action)
+        #: -ing forms of the process verbs: what an object needs ("it needs washing")
+        self.gerunds: dict[str, str] = {
+            gerund(phrase): action
+            for action in ("heat", "cool", "clean")
+            for phrase in ACTION_VERBS[action]
+            if " " not in phrase
+        }
         self._index: dict[str, dict[str, int]] = {}
         for (kind, key, phrase), (_share_key, share_phrase) in self._lex_shares.items():
             if kind == "object" and share_phrase >= INDEX_MIN_SHARE and key in OBJECT_TYPES:
@@ -108,6 +125,16 @@ class LanguageLexicon:
                 self._names.setdefault(name, set()).add(object_type)
         self.max_phrase_words = max(len(p.split()) for p in self._index)
         self.known_phrases = frozenset(self._index)
+        # every type a phrase is used for often enough: the choices a scene narrows down
+        self._grounded: dict[str, dict[str, int]] = {}
+        for (kind, key, phrase), (_share_key, share_phrase) in self._lex_shares.items():
+            count = self._lex_counts[(kind, key, phrase)]
+            usable = share_phrase >= GROUNDED_MIN_SHARE and count >= GROUNDED_MIN_COUNT
+            if kind == "object" and key in OBJECT_TYPES and usable:
+                self._grounded.setdefault(phrase, {})[key] = count
+        for word, types in CLASS_WORDS.items():
+            for object_type in types:
+                self._grounded.setdefault(word, {}).setdefault(object_type, 1)
 
     # lookups --------------------------------------------------------------------------------
     def verb_action(self, phrase: str) -> str | None:
@@ -133,6 +160,27 @@ class LanguageLexicon:
             return None
         named = self._names.get(phrase, set())
         return min(candidates, key=lambda t: (-candidates[t], t not in named, t))
+
+    def resolve_in_scene(self, phrase: str, role: str, scene: frozenset[str] | None) -> str | None:
+        """:meth:`resolve_noun` given the types present in a scene (None: no scene).
+
+        The heaviest type of the noun index that is present wins; when none is, the
+        heaviest present type people used the phrase for (at least GROUNDED_MIN_COUNT times
+        and GROUNDED_MIN_SHARE of its uses) or that the phrase's class word covers ("table"
+        in a bedroom with a side table and no dining table is the side table; "TV stand"
+        where only a Dresser stands is the dresser). A phrase that names no present type
+        keeps its scene-free reading."""
+        best = self.resolve_noun(phrase, role)
+        if scene is None or best is None or best in scene:
+            return best
+        allowed = ROLE_TYPES[role]
+        for table in (self._index, self._grounded):
+            weights = {
+                t: w for t, w in table.get(phrase, {}).items() if t in allowed and t in scene
+            }
+            if weights:
+                return min(weights, key=lambda t: (-weights[t], t))
+        return best
 
     def object_rows(self) -> list[tuple[str, str, int, float]]:
         """``(phrase, type, count, share_of_phrase)`` of every object row of the lexicon."""

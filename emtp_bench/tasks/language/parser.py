@@ -45,6 +45,7 @@ from collections.abc import Container, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 
 from emtp_bench.kb.store import KnowledgeBase
+from emtp_bench.scenes.fixtures import fixture_types
 from emtp_bench.tasks.language.coordination import ListItem, ObjectList, find_object_list
 from emtp_bench.tasks.language.lexicon import LanguageLexicon, language_lexicon
 from emtp_bench.tasks.language.vocab import (
@@ -61,6 +62,15 @@ PARTICLE_ADVERBS = frozenset("away out up down off back".split())
 OBJECT_DEPS = frozenset("dobj nsubj nsubjpass attr oprd appos ROOT dep npadvmod obj".split())
 MODIFIER_DEPS = frozenset(("compound", "amod", "nmod"))
 VERBAL_DEPS = frozenset("ROOT conj xcomp ccomp advcl dep acl relcl pcomp".split())
+#: prepositions that place a thing beneath a fixture; only UNDER_PLACES make it a destination
+UNDER_PREPS = frozenset("under underneath beneath below".split())
+#: what "under X" puts a thing into: the cabinet under the sink, the coffee machine's spout
+UNDER_PLACES = {"SinkBasin": "Cabinet", "Sink": "Cabinet", "CoffeeMachine": "CoffeeMachine"}
+#: a knife named beside another object in a sentence about cutting is the tool, not a target
+CUTTERS = frozenset(("Knife", "ButterKnife"))
+CUTTING_WORDS = frozenset("slice cut chop dice sliced".split())
+PREDICATE_DEPS = frozenset("acomp oprd xcomp ccomp dobj".split())
+PRONOUNS = frozenset("it them they this these".split())
 PROMPT = "Please"
 LEAD_WORDS = frozenset("please first then now just to and so".split())
 PROCESS = ("heat", "cool", "clean")
@@ -150,14 +160,24 @@ class InstructionParser:
         self.lexicon: LanguageLexicon = language_lexicon(self.kb)
         self.nlp = nlp if nlp is not None else load_english()
         self._ranked_cache: dict[tuple, list[str]] = {}
+        self._scene: frozenset[str] | None = None  # the scene of the text being read
 
     # API ------------------------------------------------------------------------------------
-    def parse(self, text: str) -> ParsedInstruction:
-        """Parse one instruction."""
-        return self.parse_many([text])[0]
+    def parse(self, text: str, scene_types: Iterable[str] | None = None) -> ParsedInstruction:
+        """Parse one instruction; with ``scene_types`` (the types present where it is
+        said) a noun names a present type where it can
+        (:meth:`~.lexicon.LanguageLexicon.resolve_in_scene`)."""
+        scenes = None if scene_types is None else [scene_types]
+        return self.parse_many([text], scene_types=scenes)[0]
 
-    def parse_many(self, texts: Iterable[str], batch_size: int = 256) -> list[ParsedInstruction]:
-        """Parse many instructions in batches (``nlp.pipe``).
+    def parse_many(
+        self,
+        texts: Iterable[str],
+        batch_size: int = 256,
+        scene_types: Sequence[Iterable[str] | None] | None = None,
+    ) -> list[ParsedInstruction]:
+        """Parse many instructions in batches (``nlp.pipe``); ``scene_types[i]`` are the
+        types present in text i's scene (None: no scene).
 
         spaCy's small model often reads a sentence-initial imperative ("Place two vases on
         the shelf") as a noun; such sentences are parsed again behind "Please", which
@@ -165,15 +185,27 @@ class InstructionParser:
         list of object names is read again with the list replaced by a pronoun
         (:mod:`.coordination`).
         """
+        texts = list(texts)
+        if scene_types is not None and len(scene_types) != len(texts):
+            raise ValueError(f"scene_types has {len(scene_types)} entries for {len(texts)} texts")
+        given = scene_types if scene_types is not None else [None] * len(texts)
+        scenes = [_scene(types) for types in given]
         docs = self.docs(texts, batch_size)
         lists = {i: found for i, d in enumerate(docs) if (found := self._list(d)) is not None}
         subs = {i: found.substitute(docs[i]) for i, found in lists.items()}
         listed = self.docs([text for text, _offset in subs.values()], batch_size)
         sub_docs = dict(zip(subs, listed, strict=True))
-        return [
-            self._read_listed(lists[i], *subs[i], sub_docs[i]) if i in lists else self._read(d)
-            for i, d in enumerate(docs)
-        ]
+        parsed = []
+        for i, d in enumerate(docs):
+            self._scene = scenes[i]
+            try:
+                if i in lists:
+                    parsed.append(self._read_listed(lists[i], *subs[i], sub_docs[i]))
+                else:
+                    parsed.append(self._read(d))
+            finally:
+                self._scene = None
+        return parsed
 
     def docs(self, texts: Iterable[str], batch_size: int = 256) -> list:
         """The spaCy docs :meth:`parse_many` reads: a doc whose first word is a misread
@@ -213,9 +245,10 @@ class InstructionParser:
     def _verbs(self, doc) -> tuple[list, list]:
         """Verb tokens, and participles that report a state ("put washed ladle on counter")."""
         verbs = [t for t in doc if self._is_verb(t)]
-        lead = next((t for t in doc if t.is_alpha and t.lower_ not in LEAD_WORDS), None)
-        if lead is not None and lead.i not in {v.i for v in verbs} and self._verb_head(lead):
-            verbs.insert(0, lead)
+        for sent in _sentences(doc):  # every sentence's first word may be a misread imperative
+            lead = next((t for t in sent if t.is_alpha and t.lower_ not in LEAD_WORDS), None)
+            if lead is not None and lead.i not in {v.i for v in verbs} and self._verb_head(lead):
+                verbs.append(lead)
         states = []
         for verb in list(verbs):
             prev = doc[verb.i - 1] if verb.i > 0 else None
@@ -294,12 +327,22 @@ class InstructionParser:
             object_tokens.append(head)
             if obj_type not in (o for o, _n in objects):
                 objects.append((obj_type, self._multiplicity(head)))
+        if len(objects) > 1 and any(t.lemma_.lower() in CUTTING_WORDS for t in doc):
+            # "put a knife and a cold tomato slice on the counter": the knife slices
+            kept = [o for o in objects if o[0] not in CUTTERS]
+            if kept:
+                objects = kept
+                object_tokens = [
+                    t
+                    for t in object_tokens
+                    if mentions.get(t.i) is None or mentions[t.i].type not in CUTTERS
+                ]
         object_ids = {t.i for t in object_tokens}
-        root = next((t for t in doc if t.dep_ == "ROOT"), None)
         for verb in verbs:
             action = self._verb_action(verb)
             if action is None:
                 continue
+            root = verb.sent.root if doc.has_annotation("DEP") else None  # its own sentence's
             place = self._destination_mention(verb)
             if (
                 place is None
@@ -331,11 +374,15 @@ class InstructionParser:
                 governor = _governing_verb(noun, verb_ids)
                 key = governor.i - 0.5 if mod.i < noun.i and governor is not None else mod.i
                 entries.append(_Action(key, state, None))
-        for tok in doc:  # "I want the egg heated/ADJ": a state word heading its object
+        # "it/them" refer back to the objects: a state said of a pronoun is the objects'
+        refs = object_ids | ({t.i for t in doc if t.lower_ in PRONOUNS} if objects else set())
+        for tok in doc:  # "I want the egg heated/ADJ", "the bread should be warm"
             if tok.i in verb_ids or tok.i in demoted_ids or tok.dep_ == "amod":
                 continue
             state = self.lexicon.state_action(tok.lower_)
-            if state and any(c.i in object_ids for c in tok.children):
+            if state is None and tok.lower_ in self.lexicon.gerunds:  # "it needs washing"
+                state = self.lexicon.gerunds[tok.lower_] if _needed(tok) else None
+            if state and (any(c.i in object_ids for c in tok.children) or _predicated(tok, refs)):
                 entries.append(_Action(tok.i, state, None))
         for state_verb in demoted:
             action = self.lexicon.state_action(state_verb.lower_)
@@ -346,6 +393,7 @@ class InstructionParser:
                 entry.action = "put" if entry.tidy else entry.action
         if objects:
             self._appliance_puts(entries, objects[0][0])
+            entries = self._put_in_then_process(entries, objects[0][0])
         merged = _merge(entries)
         if objects and self._second_process(merged, objects[0][0]):
             merged = _merge(merged)
@@ -378,8 +426,11 @@ class InstructionParser:
         particles = [
             c.lower_
             for c in tok.children
-            if c.dep_ == "prt" or (c.dep_ in ("advmod", "prep") and c.lower_ in PARTICLE_ADVERBS)
+            if c.dep_ == "prt"
+            or (c.dep_ in ("advmod", "prep") and c.lower_ in PARTICLE_ADVERBS)
+            or (c.dep_ in ("acomp", "oprd", "dobj") and c.lower_ == "rid")  # "get rid of"
         ]
+        particles += [c.lower_ for c in tok.children if c.dep_ == "prep" and c.lower_ == "of"]
         return [f"{lemma} {p}" for p in particles] + [lemma]
 
     def _verb_action(self, tok) -> str | None:
@@ -403,6 +454,7 @@ class InstructionParser:
     def _destination_mention(self, verb) -> Mention | None:
         """The mention of :meth:`_destination`'s receptacle."""
         found: list = []
+        under: set[int] = set()  # nouns after "under" ("under the sink": the cabinet there)
         stack = [
             c
             for c in verb.children
@@ -419,7 +471,8 @@ class InstructionParser:
             if prep.i in seen:
                 continue
             seen.add(prep.i)
-            destination = prep.lower_ in DESTINATION_PREPS
+            below = prep.lower_ in UNDER_PREPS
+            destination = prep.lower_ in DESTINATION_PREPS or below
             pobjs = [c for c in prep.children if c.dep_ == "pobj"]
             if destination and not pobjs:  # "inside of the cupboard"
                 for of in (c for c in prep.children if c.dep_ == "prep" and c.lower_ == "of"):
@@ -430,9 +483,15 @@ class InstructionParser:
                 for noun in (pobj, *(c for c in pobj.children if c.dep_ == "conj")):
                     if destination and not _beside(prep, noun):
                         found.append(noun)
+                        if below:
+                            under.add(noun.i)
                     stack.extend(c for c in noun.children if c.dep_ == "prep")
         for noun in sorted(found, key=lambda t: t.i, reverse=True):
             place = self._resolve_mention(noun, "receptacle")
+            if place is not None and noun.i in under:
+                if place.type not in UNDER_PLACES:
+                    continue  # "under the table" names no receptacle
+                place = replace(place, type=UNDER_PLACES[place.type])
             if place is not None:
                 return place
         return None
@@ -456,6 +515,25 @@ class InstructionParser:
                 if ranked and ranked[0] == entry.receptacle:
                     entry.action = action
                     break
+
+    def _put_in_then_process(self, entries: list[_Action], obj: str) -> list[_Action]:
+        """A put into a process's appliance followed by the process is the process there:
+        "put it in the microwave and heat it" -> heat (in the microwave)."""
+        out: list[_Action] = []
+        for entry in entries:
+            last = out[-1] if out else None
+            if (
+                last is not None
+                and last.action == "put"
+                and last.receptacle is not None
+                and entry.action in PROCESS
+                and entry.receptacle is None
+                and self._ranked(entry.action, obj, "alfred")[:1] == [last.receptacle]
+            ):
+                out[-1] = replace(entry, key=last.key)
+                continue
+            out.append(entry)
+        return out
 
     def _second_process(self, merged: list[_Action], obj: str) -> bool:
         """A task has one process: a second, different one ("heat it, then chill it") is a
@@ -497,6 +575,10 @@ class InstructionParser:
             owner = prep.head
             if prep.lower_ == "of" and owner.lemma_.lower() in PIECE_WORDS | SPATIAL_WORDS:
                 return self._role(owner)
+            if prep.lower_ == "of" and (
+                owner.lower_ == "rid" or self.lexicon.verb_action(f"{owner.lemma_.lower()} of")
+            ):  # "get rid of the apple", "dispose of the egg"
+                return "object"
             if prep.lower_ in PARTICLE_ADVERBS and owner.pos_ == "VERB":  # "cool down the cup"
                 return "object"
             return "receptacle" if prep.lower_ in DESTINATION_PREPS else None
@@ -532,7 +614,7 @@ class InstructionParser:
             head = tok.lemma_.lower()
             for form in noun_forms(of_object, self.lexicon.max_phrase_words, known):
                 phrase = f"{form} {head}"
-                found = self.lexicon.resolve_noun(phrase, role)
+                found = self.lexicon.resolve_in_scene(phrase, role, self._scene)
                 if found is not None:
                     return Mention(phrase, role, found, tok.i, _determiner(tok))
         inner = self._of_complement(tok)
@@ -549,7 +631,7 @@ class InstructionParser:
         if following is not None:  # "the frying/NOUN pan/VERB away"
             forms = [f"{tok.lower_} {following}", *forms]
         for form in forms + [_singular(f) for f in forms if f.endswith("s")]:
-            found = self.lexicon.resolve_noun(form, role)
+            found = self.lexicon.resolve_in_scene(form, role, self._scene)
             if found is not None:
                 return Mention(form, role, found, tok.i, _determiner(tok))
         return None
@@ -564,6 +646,40 @@ class InstructionParser:
             ):
                 return NUMBER_WORDS[child.lower_]
         return 1
+
+
+def _predicated(tok, refs: set[int]) -> bool:
+    """Whether a state word is said of a referent: the complement of a clause whose
+    subject or object is one ("the bread should be warm/acomp", "keep the bottle cold/oprd",
+    "make sure the apple is cold", "get the potato nice and hot/conj")."""
+    node = tok
+    while node.dep_ == "conj" and node.head.i != node.i:
+        node = node.head
+    if node.dep_ not in PREDICATE_DEPS:
+        return False
+    head = node.head
+    stated = head.lemma_.lower() == "be" and head.dep_ == "ROOT" and head.tag_ in ("VBZ", "VBP")
+    if stated and not any(c.dep_ in ("aux", "auxpass") for c in head.children):
+        return False  # "the egg is cold": how it is, not how it should be
+    said_of = ("nsubj", "nsubjpass", "dobj")
+    return any(c.i in refs and c.dep_ in said_of for h in (node, head) for c in h.children)
+
+
+def _needed(tok) -> bool:
+    """A gerund that is what something needs or wants ("it needs washing")."""
+    return tok.dep_ in ("dobj", "xcomp") and tok.head.lemma_.lower() in ("need", "want", "require")
+
+
+def _scene(types: Iterable[str] | None) -> frozenset[str] | None:
+    """The scene's types with both parts of each fixture (a Sink brings its SinkBasin)."""
+    if types is None:
+        return None
+    return frozenset(fixture_types(types))
+
+
+def _sentences(doc) -> list:
+    """The sentences of a parsed doc (the doc itself when it has no parse)."""
+    return list(doc.sents) if doc.has_annotation("DEP") else [doc[:]]
 
 
 def _merge(entries: list[_Action]) -> list[_Action]:

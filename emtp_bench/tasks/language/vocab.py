@@ -9,6 +9,8 @@ often. Paraphrases use only phrases that are on both; the parser knows every phr
 
 from __future__ import annotations
 
+from emtp_bench.tasks.spec import preposition
+
 #: Verb phrases (lemma plus particles) that name each action.
 ACTION_VERBS: dict[str, tuple[str, ...]] = {
     "heat": (
@@ -80,6 +82,45 @@ ACTION_VERBS: dict[str, tuple[str, ...]] = {
     ),
 }
 
+#: Verb and state synonyms the parser reads beyond :data:`ACTION_VERBS` and
+#: :data:`STATE_ADJECTIVES`, each with its source: "alfred" for a phrase that ALFRED's
+#: train descriptions use for the action (the bundled lexicon's count and share of the
+#: phrase's uses that fall in that action's trajectories; ``tests/test_parser_constructions.py``
+#: checks them against the lexicon), "wordnet" for a lemma of the WordNet 3.0 synset named
+#: (Princeton WordNet, the verb or adjective sense given). A paraphrase never says them
+#: unless the lexicon attests them for the action (:meth:`LanguageLexicon.verbs`).
+VERB_SYNONYMS: dict[str, tuple[str, str]] = {
+    "fill": ("clean", "alfred: 199 uses, 91 % in clean trajectories (filling at the sink)"),
+    "fill up": ("clean", "alfred: 23 uses, 100 % clean"),
+    "wet": ("clean", "alfred: 40 uses, 100 % clean"),
+    "shelve": ("put", "alfred: 17 uses, 71 % put"),
+    "hang": ("put", "wordnet: hang.v.01 'cause to be hanging or suspended'"),
+    "hang up": ("put", "wordnet: hang.v.01"),
+    "stash": ("put", "wordnet: stash.v.01 'save up as for future use'"),
+    "get rid": ("throw", "wordnet: get_rid_of.v.01 / dispose.v.01 ('get rid of')"),
+    "dispose of": ("throw", "wordnet: dispose.v.01 'throw or cast away'"),
+    "toss away": ("throw", "wordnet: discard.v.01 (discard, toss, toss out, toss away ...)"),
+    "cast away": ("throw", "wordnet: discard.v.01"),
+    "toast": ("heat", "wordnet: toast.v.03 'make brown and crisp by heating'"),
+    "defrost": ("heat", "wordnet: dethaw.v.01 (thaw, unfreeze, defrost)"),
+    "ice": ("cool", "wordnet: ice.v.02 'put ice on or put on ice'"),
+    "launder": ("clean", "wordnet: launder.v.02 'cleanse with a cleaning agent'"),
+    "scour": ("clean", "wordnet: scour.v.02 'rub hard or scrub'"),
+}
+
+#: State words beyond :data:`STATE_ADJECTIVES`, with their source (as above).
+STATE_SYNONYMS: dict[str, tuple[str, str]] = {
+    "steaming": ("heat", "wordnet: steaming.s.01 'hot enough to produce steam'"),
+    "toasted": ("heat", "wordnet: toast.v.03 (participle)"),
+    "lukewarm": ("heat", "wordnet: lukewarm.s.02 'moderately warm'"),
+    "chilly": ("cool", "wordnet: chilly.s.01 'uncomfortably cool'"),
+    "iced": ("cool", "wordnet: ice.v.02 (participle)"),
+    "frosty": ("cool", "wordnet: frosty.s.02 'cold enough for frost'"),
+    "spotless": ("clean", "wordnet: spotless.s.01 'completely neat and clean'"),
+    "rinsed off": ("clean", "alfred: rinse off, 212 uses, 98 % clean (participle)"),
+    "soapy": ("clean", "wordnet: soapy.a.01 'containing or covered with soap'"),
+}
+
 #: Verbs that name an appliance ("microwave the bread"): a paraphrase never uses them, as
 #: they would name the implicit receptacle (which masking may remove from the scene).
 APPLIANCE_VERBS = frozenset(("microwave", "nuke", "refrigerate", "bake", "toast"))
@@ -132,12 +173,6 @@ STATE_ADJECTIVES: dict[str, str] = {
     "wet": "clean",
     "scrubbed": "clean",
 }
-
-#: Receptacles one puts things *in* (the rest take *on*).
-IN_RECEPTACLES = frozenset(
-    """Fridge Cabinet Drawer Microwave GarbageCan SinkBasin Sink BathtubBasin Bathtub Box Safe
-    Pot Bowl Cup Mug Pan LaundryHamper""".split()
-)
 
 #: Prepositions introducing a destination.
 DESTINATION_PREPS = frozenset("in on into onto inside to atop within upon at".split())
@@ -331,5 +366,6 @@ def split_phrase(phrase: str) -> tuple[str, str]:
 
 
 def preposition_for(receptacle: str) -> str:
-    """``in`` for containers (``Fridge``), ``on`` for surfaces (``CounterTop``)."""
-    return "in" if receptacle in IN_RECEPTACLES else "on"
+    """``in`` for containers (``Fridge``), ``on`` for surfaces (``CounterTop``): the one
+    definition, :func:`emtp_bench.tasks.spec.preposition`."""
+    return preposition(receptacle)
