@@ -86,5 +86,10 @@ def test_core_never_imports_reference_agents():
 
 
 def test_the_closure_follows_function_level_imports():
-    # emtp_bench.sim.env imports the sub-goal module inside make_env
-    assert "emtp_bench.sim.subgoal" in closure("emtp_bench.sim.env")
+    # emtp_bench.environment imports the split reader inside make_env
+    assert "emtp_bench.scoring.split" in closure("emtp_bench.environment")
+
+
+def test_the_environment_and_its_subgoal_variant_import_one_way():
+    assert "emtp_bench.sim.env" in closure("emtp_bench.sim.subgoal")
+    assert "emtp_bench.sim.subgoal" not in closure("emtp_bench.sim.env")

@@ -9,11 +9,16 @@ import warnings
 import numpy as np
 import pytest
 import sim_scenes as sc
+from gymnasium import spaces
 from pettingzoo.test import parallel_api_test
+from pettingzoo.test.render_test import collect_render_results
+from pettingzoo.utils.conversions import aec_to_parallel, parallel_to_aec
 
-from emtp_bench.errors import EmtpError
+import emtp_bench
+from emtp_bench import make_env
+from emtp_bench.errors import EmtpError, UnknownNameError
+from emtp_bench.sim import picture
 from emtp_bench.sim.actions import Action
-from emtp_bench.sim.env import make_env
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.goals import Clause, Goal
 from emtp_bench.sim.transition import RESULT_CODES, transition
@@ -76,8 +81,15 @@ def test_spaces_and_action_encoding():
     env = make_env(kitchen_episode())
     n = 8
     assert env.possible_agents == NAMES
-    assert env.action_space("agent_1").n == 5 + 5 * n
+    space = env.action_space("agent_1")
+    assert isinstance(space, spaces.Dict) and set(space.spaces) == {"action", "message"}
+    assert space["action"].n == 5 + 5 * n and env.move_space is space["action"]
+    assert space["message"].max_length == 256
+    assert {"action": 7, "message": ""} in space and {"action": 7, "message": "hi"} in space
     assert env.action_space("agent_0") is env.action_space("agent_2")
+    quiet = make_env(kitchen_episode(), communication=False)
+    assert isinstance(quiet.action_space("agent_0"), spaces.Discrete)
+    assert quiet.action_space("agent_0").n == 5 + 5 * n
     assert env.decode_action(3) == Action(3)
     assert env.decode_action(5 + 2) == Action(5, 2)  # PickupObject Apple
     assert env.decode_action(5 + 1 * n + 0) == Action(6, 0)  # PutObject Microwave
@@ -217,39 +229,104 @@ def test_action_mask_matches_what_succeeds_on_floor_plan(alfred_root):
 
 
 # -------------------------------------------------------------------------- messages
+def said(move, message):
+    return {"action": move, "message": message}
+
+
 def test_messages_arrive_at_the_next_step_only_and_not_to_the_sender():
     env = make_env(kitchen_episode(), communication=True)
     obs, _ = env.reset()
     assert [obs[n]["messages"] for n in NAMES] == ["{}"] * 3
     waits = dict.fromkeys(NAMES, WAIT)
     sent = json.dumps({"plan": ["heat", "Apple"], "to": 1})
-    obs, *_ = env.step(waits, messages={"agent_0": sent})
+    obs, *_ = env.step({**waits, "agent_0": said(WAIT, sent)})
     assert obs["agent_0"]["messages"] == "{}"
     for n in ("agent_1", "agent_2"):
         assert json.loads(obs[n]["messages"]) == {"agent_0": sent}
         assert obs[n] in env.observation_space(n)
     obs, *_ = env.step(waits)  # not re-sent: gone
     assert [obs[n]["messages"] for n in NAMES] == ["{}"] * 3
-    obs, *_ = env.step(waits, messages={"agent_1": "a", "agent_2": "b", "nobody": "x"})
+    obs, *_ = env.step(
+        {"agent_0": said(WAIT, ""), "agent_1": said(WAIT, "a"), "agent_2": said(WAIT, "b")}
+    )
     assert json.loads(obs["agent_0"]["messages"]) == {"agent_1": "a", "agent_2": "b"}
     assert json.loads(obs["agent_1"]["messages"]) == {"agent_2": "b"}
     assert json.loads(obs["agent_2"]["messages"]) == {"agent_1": "a"}
+
+
+def test_the_older_messages_argument_still_delivers():
+    env = make_env(kitchen_episode(), communication=True)
+    env.reset()
+    waits = dict.fromkeys(NAMES, WAIT)
+    obs, *_ = env.step(waits, messages={"agent_1": "a", "nobody": "x"})
+    assert json.loads(obs["agent_0"]["messages"]) == {"agent_1": "a"}
+    with pytest.raises(EmtpError, match="agent_1: a message both in its action and in messages="):
+        env.step({**waits, "agent_1": said(WAIT, "b")}, messages={"agent_1": "c"})
+
+
+def test_moves_are_integers_or_dicts_and_anything_else_is_one_clear_error():
+    env = make_env(kitchen_episode(), communication=True)
+    env.reset()
+    waits = dict.fromkeys(NAMES, WAIT)
+    obs, *_ = env.step({**waits, "agent_0": np.int64(0), "agent_1": np.array(1)})
+    assert obs["agent_0"]["pose"].tolist() == [11, 0, 270]
+    obs, *_ = env.step({**waits, "agent_0": {"action": 0}})  # the message is optional
+    assert obs["agent_0"]["pose"].tolist() == [10, 0, 270]
+    bad = [
+        ("MoveAhead", "agent_0: an action is an integer move or"),
+        (1.0, "got float 1.0"),
+        (True, "got bool True"),
+        ({"move": 0}, "keys 'action' and optionally 'message', got \\['move'\\]"),
+        ({"action": 0, "message": 3}, "'message' must be a string, got int"),
+        ({"action": 99}, "outside 0..44"),
+    ]
+    for action, message in bad:
+        with pytest.raises(EmtpError, match=message):
+            env.step({**waits, "agent_0": action})
+
+
+def test_parallel_to_aec_keeps_messages():
+    env = parallel_to_aec(make_env(kitchen_episode(), communication=True))
+    env.reset(seed=0)
+    sent = {name: f"hello from {name}" for name in NAMES}
+    for name in env.agent_iter(len(NAMES)):  # one joint step, one agent at a time
+        env.step(said(WAIT, sent[name]))
+    for name in NAMES:
+        obs = env.observe(name)
+        assert json.loads(obs["messages"]) == {n: m for n, m in sent.items() if n != name}
+    # and back: a parallel env made from the AEC one still carries them
+    env = aec_to_parallel(parallel_to_aec(make_env(kitchen_episode(), communication=True)))
+    env.reset(seed=0)
+    obs, *_ = env.step({n: said(WAIT, sent[n]) for n in NAMES})
+    assert json.loads(obs["agent_1"]["messages"]) == {
+        "agent_0": sent["agent_0"],
+        "agent_2": sent["agent_2"],
+    }
+
+
+def test_sampled_actions_use_the_mask_and_carry_messages():
+    env = make_env(kitchen_episode(), communication=True)
+    obs, _ = env.reset()
+    space = env.action_space("agent_0")
+    space.seed(3)
+    for _ in range(20):
+        sample = space.sample(mask=obs["agent_0"]["action_mask"])
+        assert sample in space
+        assert obs["agent_0"]["action_mask"][sample["action"]] == 1
 
 
 def test_messages_are_cut_to_256_printable_characters():
     env = make_env(kitchen_episode(), communication=True)
     env.reset()
     waits = dict.fromkeys(NAMES, WAIT)
-    obs, *_ = env.step(waits, messages={"agent_0": "é" + "x" * 300 + "\x00"})
+    obs, *_ = env.step({**waits, "agent_0": said(WAIT, "é" + "x" * 300 + "\x00")})
     assert json.loads(obs["agent_1"]["messages"]) == {"agent_0": "x" * 256}
 
 
 def test_stopped_agent_sends_no_more_messages():
     env = make_env(kitchen_episode(), communication=True)
     env.reset()
-    obs, _, term, *_ = env.step(
-        {"agent_0": STOP, "agent_1": WAIT, "agent_2": WAIT}, messages={"agent_0": "bye"}
-    )
+    obs, _, term, *_ = env.step({"agent_0": said(STOP, "bye"), "agent_1": WAIT, "agent_2": WAIT})
     assert term["agent_0"] and env.agents == ["agent_1", "agent_2"]
     assert json.loads(obs["agent_1"]["messages"]) == {"agent_0": "bye"}  # sent while active
     obs, *_ = env.step({"agent_1": WAIT, "agent_2": WAIT}, messages={"agent_0": "ghost"})
@@ -262,7 +339,7 @@ def test_no_messages_without_communication():
     obs, _ = env.reset()
     assert all("messages" not in obs[n] for n in NAMES)
     assert "messages" not in env.observation_space("agent_0").spaces
-    obs, *_ = env.step(dict.fromkeys(NAMES, WAIT), messages={"agent_0": "hello"})
+    obs, *_ = env.step({**dict.fromkeys(NAMES, WAIT), "agent_0": said(WAIT, "hello")})
     assert all("messages" not in obs[n] for n in NAMES)
     assert env._inbox == {}
 
@@ -278,7 +355,7 @@ def test_longest_messages_stay_inside_the_observation_space(n_agents, text):
     env.reset()
     names = NAMES[:n_agents]
     assert all(ch in string.printable for ch in text)
-    obs, *_ = env.step(dict.fromkeys(names, WAIT), messages=dict.fromkeys(names, text))
+    obs, *_ = env.step(dict.fromkeys(names, said(WAIT, text)))
     for n in names:
         assert obs[n] in env.observation_space(n)
 
@@ -290,19 +367,76 @@ def test_random_messages_stay_inside_the_observation_space():
     letters = np.array(list(string.ascii_letters + string.digits + " {}:,[]"))
     for _ in range(30):
         msgs = {n: "".join(rng.choice(letters, size=int(rng.integers(0, 300)))) for n in NAMES}
-        obs, *_ = env.step(dict.fromkeys(env.agents, WAIT), messages=msgs)
+        obs, *_ = env.step({n: said(WAIT, msgs[n]) for n in env.agents})
         for n, o in obs.items():
             assert o in env.observation_space(n)
 
 
-def test_pettingzoo_state_method_is_not_shadowed():
+# -------------------------------------------------------------------------- state, render
+def test_state_is_a_global_array_inside_its_space():
     env = make_env(kitchen_episode())
     env.reset()
-    try:
-        value = env.state()
-    except NotImplementedError:
-        return
-    assert isinstance(value, np.ndarray)
+    n_objects = 8
+    state = env.state()
+    assert state.dtype == np.int64 and state.shape == (1 + 5 * 3 + 4 * n_objects,)
+    assert env.state_space.shape == state.shape and state in env.state_space
+    assert state[:6].tolist() == [0, 12, 0, 270, 0, 0]  # step, agent_0 pose, empty hand, active
+    apple, microwave = 2, 0
+    for t, a in enumerate(PLAN[:-1]):
+        env.step({"agent_0": a, "agent_1": WAIT, "agent_2": STOP if t == 0 else WAIT})
+        assert env.state() in env.state_space
+    state = env.state()
+    objects = state[16:].reshape(n_objects, 4)
+    assert state[0] == len(PLAN) - 1 and state[4] == apple + 1 and state[15] == 1  # A2 stopped
+    assert objects[apple].tolist() == [1, 0, 0, 0]  # carried, not yet hot
+    env.step({"agent_0": PLAN[-1], "agent_1": WAIT})
+    assert env.state()[16:].reshape(n_objects, 4)[apple].tolist() == [1, 1, 0, 0]
+    assert objects[microwave][0] == 0  # the microwave stands on no receptacle
+    assert parallel_to_aec(make_env(kitchen_episode())).state_space == env.state_space
+
+
+def test_render_modes_return_a_frame_and_a_text_grid():
+    assert make_env(kitchen_episode()).metadata["render_modes"] == ["rgb_array", "ansi"]
+    env = make_env(kitchen_episode(), render_mode="rgb_array")
+    env.reset()
+    frame = env.render()
+    # the kitchen is 21 x 6 cells, drawn with a border of one cell at 8 pixels per cell
+    assert frame.dtype == np.uint8 and frame.shape == (8 * 8, 23 * 8, 3)
+    colours = {tuple(c) for c in frame.reshape(-1, 3).tolist()}
+    for rgb in picture.AGENT_RGB[:3] + (picture.WALL_RGB, picture.FLOOR_RGB):
+        assert rgb in colours, rgb
+    env.step({"agent_0": 0, "agent_1": WAIT, "agent_2": WAIT})
+    moved = env.render()
+    changed = np.argwhere((moved != frame).any(axis=2))
+    assert changed[:, 1].min() >= (11 + 1) * 8 and changed[:, 1].max() < (12 + 2) * 8  # A0 only
+    text = make_env(kitchen_episode(), render_mode="ansi")
+    text.reset()
+    grid = text.render()
+    lines = grid.splitlines()
+    assert lines[0] == "step 0 of 40" and len(lines) == 1 + 8 + 3
+    assert all(len(line) == 23 for line in lines[1:9])
+    assert lines[1] == "#" * 23 and lines[2] == "#=o===o===o===o===o==o#"
+    assert lines[-3].startswith("0 agent_0 at (i=12, j=0) facing west (-x), holding nothing")
+    assert lines[8 - 0 - 1][1 + 12] == "0"  # j = 0 is the row above the bottom border
+    assert set("".join(lines[1:9])) <= set("#=.o012")
+
+
+def test_render_through_pettingzoo_wrappers():
+    for mode, kind in (("rgb_array", np.ndarray), ("ansi", str)):
+        env = parallel_to_aec(make_env(kitchen_episode(), render_mode=mode))
+        assert env.render_mode == mode
+        results = collect_render_results(env)
+        assert len(results) == 5 and all(isinstance(r, kind) for r in results)
+        assert not all(np.array_equal(results[0], r) for r in results[1:])  # agents moved
+
+
+def test_render_without_a_mode_warns_and_unknown_modes_are_errors():
+    env = make_env(kitchen_episode())
+    env.reset()
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+    with pytest.raises(UnknownNameError, match="unknown render_mode 'rgb'; known: ansi, rgb_array"):
+        make_env(kitchen_episode(), render_mode="rgb")
 
 
 # -------------------------------------------------------------------------- rewards, ends
@@ -377,3 +511,44 @@ def test_reset_restores_the_start():
     for n in NAMES:
         for key in first[n]:
             assert np.array_equal(first[n][key], again[n][key]), (n, key)
+
+
+# -------------------------------------------------------------------------- make_env inputs
+def test_make_env_takes_an_id_with_a_split_or_a_loaded_row(tmp_path):
+    from split_fixture import build_split
+
+    split_dir = build_split(tmp_path / "data")
+    by_id = make_env("heat-bread", split=split_dir)
+    frame = emtp_bench.load(tmp_path / "data", "test_unseen", "episodes")
+    assert frame.attrs["split_dir"] == str(split_dir)
+    by_row = make_env(frame.iloc[0], communication=False)
+    by_dict = make_env(frame.to_dict("records")[0], split=split_dir, action_space="subgoal")
+    for env in (by_id, by_row, by_dict):
+        assert env.episode.episode_id == "heat-bread"
+        obs, _ = env.reset()
+        assert obs["agent_0"]["pose"].tolist() == [0, 0, 0]
+    assert by_dict.n_actions > by_id.n_actions  # the sub-goal moves
+    _api_test(by_row.episode, communication=True)
+
+
+def test_make_env_input_errors_are_one_clear_line(tmp_path):
+    from split_fixture import build_split
+
+    split_dir = build_split(tmp_path / "data")
+    frame = emtp_bench.load(tmp_path / "data", "test_unseen", "episodes")
+    edited = frame.iloc[0].copy()
+    edited["max_steps"] = 3
+    cases = [
+        (("heat-bread",), {}, "episode id 'heat-bread' needs split= the split directory"),
+        (("heat-bred",), {"split": split_dir}, "Did you mean 'heat-bread'"),
+        (("heat-bread",), {"split": tmp_path}, "a split directory holding episodes.parquet"),
+        ((frame,), {}, "got a table of 1 episodes; pass one row, e.g. frame.iloc\\[0\\]"),
+        ((frame.to_dict("records")[0],), {}, "does not say which split it came from"),
+        ((edited,), {}, "the row's max_steps 3 differs from episode 'heat-bread'"),
+        ((42,), {}, "an EpisodeSpec, an episode id with split=DIR, or a row .* got int"),
+        ((kitchen_episode(),), {"split": split_dir}, "split= is for an episode id or row"),
+    ]
+    for args, kwargs, message in cases:
+        with pytest.raises(EmtpError, match=message) as caught:
+            make_env(*args, **kwargs)
+        assert "\n" not in str(caught.value)

@@ -1,39 +1,51 @@
 """A PettingZoo ParallelEnv over the simulator.
 
-``make_env(episode, communication=True, action_space="low")``:
+``EmtpParallelEnv(episode, communication=True, world=None, render_mode=None)`` (usually
+made by :func:`emtp_bench.make_env`):
 
 * agents ``agent_0 .. agent_{N-1}``; an agent that sends ``Stop`` terminates, all agents
   terminate when the goal holds (reward 1.0 each at that step), and all are truncated at
   ``max_steps``;
-* action space ``Discrete(5 + 5 * n_objects)``: 0-4 MoveAhead, RotateLeft, RotateRight, Wait,
-  Stop; then PickupObject, PutObject, HeatObject, CoolObject, CleanObject for each object
-  in scene order (``5 + kind * n_objects + k``). With communication an agent sends a message
-  by passing ``messages={"agent_0": "<json>"}`` to :meth:`step` beside the actions; each
-  message (at most 256 printable characters) reaches the other agents at the next step
-  (``observation["messages"]``, a JSON object of sender -> message). Without communication
-  messages are dropped;
-* the world state is ``env.world_state`` (``env.state()`` is PettingZoo's global-state
-  method, which this environment does not provide);
+* moves ``0 .. 4 + 5 * n_objects``: 0-4 MoveAhead, RotateLeft, RotateRight, Wait, Stop;
+  then PickupObject, PutObject, HeatObject, CoolObject, CleanObject for each object in
+  scene order (``5 + kind * n_objects + k``);
+* action space: without communication ``Discrete(5 + 5 * n_objects)``; with communication
+  :class:`MoveAndMessage`, a ``Dict`` of ``"action"`` (that ``Discrete``) and
+  ``"message"`` (``Text`` of at most 256 printable characters, ``""`` for none). A plain
+  integer (a move without a message) and a dict without ``"message"`` are accepted too.
+  Because the message is part of the action, PettingZoo's AEC conversion and other
+  wrappers carry it. Each message reaches the other agents at the next step
+  (``observation["messages"]``, a JSON object of sender -> message), cut to 256 printable
+  characters. Without communication messages are dropped. ``step(actions,
+  messages={"agent_0": "..."})`` is the older way to send them and is still accepted;
 * observation dict: ``pose`` (i, j, heading), ``held`` (0 nothing, k + 1 object k),
   ``last_result`` (index into :data:`~emtp_bench.sim.transition.RESULT_CODES`),
-  ``visible`` (MultiBinary over objects), ``action_mask`` (1 where the action can succeed
-  now; navigation is always allowed), and ``messages``.
+  ``visible`` (MultiBinary over objects), ``action_mask`` (1 where the move can succeed
+  now; navigation is always allowed), and ``messages``;
+* ``state()``: the global state as an int64 vector (see :meth:`EmtpParallelEnv.state`),
+  inside ``state_space``; the full world state is ``env.world_state``;
+* ``render_mode="rgb_array"``: ``render()`` returns a top-down ``uint8`` (H, W, 3) frame;
+  ``"ansi"``: a text grid (:mod:`emtp_bench.sim.picture`).
 """
 
 from __future__ import annotations
 
 import json
+import numbers
 import string
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
+from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
-from emtp_bench.errors import EmtpError
+from emtp_bench.errors import EmtpError, UnknownNameError
 from emtp_bench.sim.actions import CLEAN, PICKUP, PROCESSING, PUT, Action
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.observe import visible_mask
+from emtp_bench.sim.picture import rgb_frame, text_grid
+from emtp_bench.sim.state import FLOOR, HELD
 from emtp_bench.sim.transition import RESULT_CODES, transition
 from emtp_bench.sim.world import World, moved_anchors
 
@@ -43,34 +55,53 @@ MESSAGE_LENGTH = 256
 MESSAGE_CHARSET = frozenset(string.printable)
 POSE_BOUND = 1 << 20
 JSON_ESCAPE_FACTOR = 6  # json.dumps writes a control character as \\u00XX
+RENDER_MODES = ("rgb_array", "ansi")
+AGENT_FIELDS = 5  # i, j, heading, held + 1, stopped
+OBJECT_FIELDS = 4  # location, hot, cool, clean
 
 
-def make_env(
-    episode: EpisodeSpec,
-    communication: bool = True,
-    action_space: str = "low",
-    world: World | None = None,
-) -> EmtpParallelEnv:
-    """The environment of one episode (see the module docstring).
+class MoveAndMessage(spaces.Dict):
+    """``Dict(action=Discrete(n), message=Text(256))``: a move and the message sent with it.
 
-    ``world`` may pass an already compiled :class:`World` of the episode's scene (for
-    example ``SplitData.world_of``), so episodes of one scene share its visibility tables.
-    """
-    if action_space == "subgoal":
-        from emtp_bench.sim.subgoal import SubgoalParallelEnv
+    ``sample(mask=...)`` also takes the observation's ``action_mask`` array (the
+    PettingZoo convention), applying it to the move; the message is sampled freely."""
 
-        return SubgoalParallelEnv(episode, communication=communication, world=world)
-    if action_space != "low":
-        raise EmtpError(f"action_space must be 'low' or 'subgoal', got '{action_space}'")
-    return EmtpParallelEnv(episode, communication=communication, world=world)
+    def __init__(self, n_actions: int) -> None:
+        super().__init__(
+            {
+                "action": spaces.Discrete(n_actions),
+                "message": spaces.Text(
+                    max_length=MESSAGE_LENGTH, min_length=0, charset=string.printable
+                ),
+            }
+        )
+
+    def sample(self, mask: Any = None, probability: Any = None) -> dict[str, Any]:
+        if isinstance(mask, np.ndarray):
+            return {"action": self["action"].sample(mask=mask), "message": self["message"].sample()}
+        if isinstance(probability, np.ndarray):
+            return {
+                "action": self["action"].sample(probability=probability),
+                "message": self["message"].sample(),
+            }
+        return super().sample(mask=mask, probability=probability)
 
 
 class EmtpParallelEnv(ParallelEnv):
-    metadata = {"name": "emtp_bench_v0", "render_modes": []}
+    """The environment of one episode with low-level actions (see the module docstring)."""
+
+    metadata = {"name": "emtp_bench_v0", "render_modes": list(RENDER_MODES)}
 
     def __init__(
-        self, episode: EpisodeSpec, communication: bool = True, world: World | None = None
+        self,
+        episode: EpisodeSpec,
+        communication: bool = True,
+        world: World | None = None,
+        render_mode: str | None = None,
     ):
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise UnknownNameError("render_mode", str(render_mode), RENDER_MODES)
+        self.render_mode = render_mode
         self.episode = episode
         self.communication = communication
         self.world = world or World(episode.scene, episode.rules)
@@ -97,7 +128,15 @@ class EmtpParallelEnv(ParallelEnv):
                 charset=string.printable,
             )
         self._obs_space = spaces.Dict(obs)
-        self._act_space = spaces.Discrete(self.n_actions)
+        self._act_space = self._action_space_for(self.n_actions)
+        self.state_space = self._state_space()
+        self.world_state = self.world.initial_state(episode.starts)
+
+    def _action_space_for(self, n_actions: int) -> spaces.Space:
+        """The action space, and ``move_space`` (the ``Discrete`` of the moves alone)."""
+        space = MoveAndMessage(n_actions) if self.communication else spaces.Discrete(n_actions)
+        self.move_space = space["action"] if self.communication else space
+        return space
 
     def observation_space(self, agent: str) -> spaces.Space:
         return self._obs_space
@@ -119,6 +158,32 @@ class EmtpParallelEnv(ParallelEnv):
         if action.target < 0:
             return action.code
         return N_NAV + (action.code - PICKUP) * self.n_objects + action.target
+
+    def split_action(self, agent: str, action: Any) -> tuple[int, str | None]:
+        """(move index, message or None) of one agent's action: an integer, or a mapping
+        with an integer ``"action"`` and an optional string ``"message"``."""
+        message = None
+        move = action
+        if isinstance(action, Mapping):
+            extra = sorted(str(k) for k in action if k not in ("action", "message"))
+            if "action" not in action or extra:
+                raise EmtpError(
+                    f"{agent}: a dict action has the keys 'action' and optionally 'message', "
+                    f"got {sorted(str(k) for k in action)}"
+                )
+            move, message = action["action"], action.get("message")
+            if message is not None and not isinstance(message, str):
+                raise EmtpError(
+                    f"{agent}: 'message' must be a string, got {type(message).__name__}"
+                )
+        if isinstance(move, np.ndarray) and move.ndim == 0:
+            move = move.item()
+        if isinstance(move, bool) or not isinstance(move, numbers.Integral):
+            raise EmtpError(
+                f"{agent}: an action is an integer move or {{'action': int, 'message': str}}, "
+                f"got {type(move).__name__} {move!r}"
+            )
+        return int(move), message or None
 
     def _mask(self, agent: int) -> np.ndarray:
         mask = np.zeros(self.n_actions, dtype=np.int8)
@@ -182,13 +247,33 @@ class EmtpParallelEnv(ParallelEnv):
         infos = {name: {} for name in self.agents}
         return observations, infos
 
-    def _outbox(self, messages: dict[str, str] | None) -> dict[str, str]:
+    def _outbox(self, messages: Mapping[str, str | None]) -> dict[str, str]:
         """Messages of acting agents, cut to MESSAGE_LENGTH printable characters."""
         return {
             name: "".join(ch for ch in str(m) if ch in MESSAGE_CHARSET)[:MESSAGE_LENGTH]
-            for name, m in (messages or {}).items()
+            for name, m in messages.items()
             if name in self.agents and m
         }
+
+    def _moves_and_messages(
+        self, actions: Mapping[str, Any], messages: Mapping[str, str] | None
+    ) -> tuple[dict[str, int], dict[str, str]]:
+        """Each active agent's move index, and the messages sent (from the actions, or
+        from the older ``messages`` argument; both for one agent is an error)."""
+        moves: dict[str, int] = {}
+        sent: dict[str, str] = {}
+        for name in self.agents:
+            if name not in actions:
+                raise EmtpError(f"no action for active agent {name}")
+            moves[name], message = self.split_action(name, actions[name])
+            if message is not None:
+                sent[name] = message
+        for name, message in (messages or {}).items():
+            if name in sent and message:
+                raise EmtpError(f"{name}: a message both in its action and in messages=")
+            if message:
+                sent[name] = message
+        return moves, self._outbox(sent)
 
     def _finish_step(self, outbox: dict[str, str], done: bool, extra: dict | None = None):
         """Deliver messages, record success, and build the PettingZoo step tuple."""
@@ -206,23 +291,62 @@ class EmtpParallelEnv(ParallelEnv):
         self.agents = [n for n in active if not (terminations[n] or truncations[n])]
         return observations, rewards, terminations, truncations, infos
 
-    def step(self, actions: dict[str, Any], messages: dict[str, str] | None = None):
-        outbox = self._outbox(messages)
-        joint: list[Action | None] = []
-        for name in self.possible_agents:
-            if name not in self.agents:
-                joint.append(None)
-                continue
-            if name not in actions:
-                raise EmtpError(f"no action for active agent {name}")
-            joint.append(self.decode_action(actions[name]))
+    def step(self, actions: Mapping[str, Any], messages: Mapping[str, str] | None = None):
+        moves, outbox = self._moves_and_messages(actions, messages)
+        joint: list[Action | None] = [
+            self.decode_action(moves[name]) if name in moves else None
+            for name in self.possible_agents
+        ]
         self.world_state, info = transition(self.world, self.world_state, joint)
         self._results = list(info.results)
         done = self.episode.goal.holds(self.world, self.world_state)
         return self._finish_step(outbox, done)
 
-    def render(self):
-        return None
+    # global state and pictures --------------------------------------------------------------
+    def _state_space(self) -> spaces.Box:
+        """Bounds of :meth:`state`, entry by entry."""
+        cells = self.world.grid.cells
+        (i_lo, j_lo), (i_hi, j_hi) = cells.min(axis=0), cells.max(axis=0)
+        n, m = len(self.possible_agents), self.n_objects
+        low = np.concatenate([[0], np.tile([i_lo, j_lo, 0, 0, 0], n), np.zeros(OBJECT_FIELDS * m)])
+        high = np.concatenate(
+            [
+                [self.episode.max_steps],
+                np.tile([i_hi, j_hi, 270, m, 1], n),
+                np.tile([m + 1, 1, 1, 1], m),
+            ]
+        )
+        return spaces.Box(low.astype(np.int64), high.astype(np.int64), dtype=np.int64)
+
+    def state(self) -> np.ndarray:
+        """The global state as an int64 vector of ``1 + 5 N + 4 n_objects`` entries:
+
+        the step; per agent ``i, j, heading`` (degrees), ``held`` (0 nothing, k + 1 object
+        k) and ``stopped`` (0/1); per object its location (0 on no receptacle, 1 carried,
+        ``p + 2`` in or on object ``p``) and whether it is hot, cool and clean (0/1)."""
+        state = self.world_state
+        out = [state.step]
+        for a in state.agents:
+            out.extend(self.world.decode(a.pose))
+            out.extend((a.held + 1, int(a.stopped)))
+        for k, p in enumerate(state.parent):
+            location = 0 if p == FLOOR else 1 if p == HELD else p + 2
+            out.extend((location, int(state.is_hot(k)), int(state.is_cool(k))))
+            out.append(int(state.is_clean(k)))
+        return np.asarray(out, dtype=np.int64)
+
+    def render(self) -> np.ndarray | str | None:
+        """A top-down ``uint8`` (H, W, 3) frame (``rgb_array``), a text grid (``ansi``),
+        or None with a warning when the environment was made without a render mode."""
+        if self.render_mode is None:
+            logger.warn(
+                "render() called without a render_mode; make the env with one of "
+                f"{list(RENDER_MODES)}"
+            )
+            return None
+        if self.render_mode == "rgb_array":
+            return rgb_frame(self.world, self.world_state)
+        return text_grid(self.world, self.world_state, self.episode.max_steps)
 
     def close(self):
         return None

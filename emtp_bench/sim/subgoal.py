@@ -1,6 +1,6 @@
 """Sub-goal actions (the paper's action space), executed by the shortest-path planner.
 
-``make_env(episode, action_space="subgoal")``: each agent's action is one of
+``make_env(episode, action_space="subgoal")``: each agent's move is one of
 
 * ``0``: Stop;
 * ``1 + (dx + 4) * 36 + (dy + 4) * 4 + r`` for ``dx, dy`` in -4..4 cells on the agent's
@@ -16,11 +16,13 @@ navigable, or that is not reached within its path length plus ``SUBGOAL_SLACK`` 
 ends as failed (result ``subgoal_failed``); a move blocked by another agent is retried
 until then. An env step always executes at least one low-level joint step. Everything is
 counted in low-level joint steps; ``env.low_level_actions`` holds the joint actions
-executed, ready for a submission.
+executed, ready for a submission. Actions, messages, ``state()`` and ``render()`` are
+those of :class:`~emtp_bench.sim.env.EmtpParallelEnv`, with these moves.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -42,10 +44,10 @@ SUBGOAL_SLACK = 8
 class SubgoalParallelEnv(EmtpParallelEnv):
     """The environment with sub-goal actions (see the module docstring)."""
 
-    def __init__(self, episode, communication: bool = True, world=None):
-        super().__init__(episode, communication=communication, world=world)
+    def __init__(self, episode, communication: bool = True, world=None, render_mode=None):
+        super().__init__(episode, communication=communication, world=world, render_mode=render_mode)
         self.n_actions = FIRST_INTERACTION + 5 * self.n_objects
-        self._act_space = spaces.Discrete(self.n_actions)
+        self._act_space = self._action_space_for(self.n_actions)
         low = self._obs_space.spaces.copy()
         low["action_mask"] = spaces.MultiBinary(self.n_actions)
         self._obs_space = spaces.Dict(low)
@@ -139,14 +141,13 @@ class SubgoalParallelEnv(EmtpParallelEnv):
         plan["failed"] = True
         return None
 
-    def step(self, actions: dict[str, Any], messages: dict[str, str] | None = None):
-        plans: dict[int, dict[str, Any]] = {}
-        for idx, name in enumerate(self.possible_agents):
-            if name in self.agents:
-                if name not in actions:
-                    raise EmtpError(f"no action for active agent {name}")
-                plans[idx] = self._plan(idx, actions[name])
-        outbox = self._outbox(messages)
+    def step(self, actions: Mapping[str, Any], messages: Mapping[str, str] | None = None):
+        moves, outbox = self._moves_and_messages(actions, messages)
+        plans: dict[int, dict[str, Any]] = {
+            idx: self._plan(idx, moves[name])
+            for idx, name in enumerate(self.possible_agents)
+            if name in moves
+        }
         low_steps = 0
         done = False
         while True:

@@ -76,7 +76,7 @@ def _action_problems(env: EmtpParallelEnv, actions: object, where: str) -> list[
             problems.append(f"{where}: action for {name}, which is not acting")
             continue
         integral = isinstance(a, (int, np.integer)) and not isinstance(a, bool)
-        if not integral or not env.action_space(name).contains(int(a)):
+        if not integral or not env.move_space.contains(int(a)):
             problems.append(f"{where}: action {a!r} of {name} is outside the action space")
     return problems
 
