@@ -22,9 +22,10 @@ import functools
 from pathlib import Path
 
 import numpy as np
+from scene_builders import instance
 
 from emtp_bench.scenes.geometry import with_interaction_poses
-from emtp_bench.scenes.model import Door, ObjectInstance, Room, Scene, format_object_id
+from emtp_bench.scenes.model import Door, ObjectInstance, Room, Scene
 from emtp_bench.sim.actions import CODE_OF, Action
 from emtp_bench.sim.rules import Rules
 from emtp_bench.sim.world import World
@@ -34,30 +35,8 @@ def rect(i0: int, i1: int, j0: int, j1: int) -> list[tuple[int, int]]:
     return [(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)]
 
 
-def obj(
-    otype: str,
-    x: float,
-    z: float,
-    *,
-    y: float = 0.9,
-    pickupable: bool = False,
-    receptacle: bool = False,
-    openable: bool = False,
-    parent: ObjectInstance | None = None,
-    room: int = 0,
-) -> ObjectInstance:
-    return ObjectInstance(
-        object_id=format_object_id(otype, x, y, z),
-        type=otype,
-        x=x,
-        y=y,
-        z=z,
-        pickupable=pickupable,
-        receptacle=receptacle,
-        openable=openable,
-        parent=None if parent is None else parent.object_id,
-        room=room,
-    )
+#: an instance as in ``scene_builders.instance``, closed unless said otherwise
+obj = functools.partial(instance, openable=False)
 
 
 def make_scene(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scene_builders import cells_scene, pickupable, rect
 
 from emtp_bench.scenes.geometry import (
     SightGrid,
@@ -12,29 +13,7 @@ from emtp_bench.scenes.geometry import (
     visibility_matrix,
     with_interaction_poses,
 )
-from emtp_bench.scenes.model import ObjectInstance, Pose, Room, Scene
-
-
-def rect(i0: int, i1: int, j0: int, j1: int) -> np.ndarray:
-    return np.array([(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)], dtype=np.int32)
-
-
-def obj(oid: str, x: float, z: float, otype: str = "Apple") -> ObjectInstance:
-    return ObjectInstance(oid, otype, x, 0.9, z, True, False, False, None, 0)
-
-
-def scene_with(cells: np.ndarray, footprint: np.ndarray, objects=()) -> Scene:
-    return Scene(
-        "test",
-        "kitchen",
-        "procedural",
-        cells,
-        np.zeros(len(cells)),
-        footprint,
-        np.zeros(len(footprint)),
-        (Room(0, "kitchen", "kitchen"),),
-        objects=tuple(objects),
-    )
+from emtp_bench.scenes.model import ObjectInstance, Pose
 
 
 def test_field_of_view_is_90_degrees_with_boundary_included():
@@ -51,7 +30,7 @@ def test_field_of_view_is_90_degrees_with_boundary_included():
 def test_interaction_distance_is_1_5_metres():
     cells = rect(0, 0, 0, 12)  # a corridor along +z, cell j at z = 0.25 j
     sight = SightGrid(cells)
-    target = obj("Apple|+00.00|+00.90|+03.00", 0.0, 3.0)
+    target = pickupable("Apple", 0.0, 3.0)
     poses = interaction_poses(cells, sight, target)
     # cells at z >= 1.5 see it facing +z (distance <= 1.5); the cell under the object sees
     # it whatever the heading
@@ -78,10 +57,10 @@ def test_walls_block_sight_and_furniture_does_not():
 def test_unreachable_instances_are_reported():
     cells = rect(0, 3, 0, 3)
     footprint = rect(0, 20, 0, 3)
-    scene = scene_with(
+    scene = cells_scene(
         cells,
         footprint,
-        [obj("Apple|+00.50|+00.90|+00.50", 0.5, 0.5), obj("Book|+04.00|+00.90|+00.50", 4.0, 0.5)],
+        [pickupable("Apple", 0.5, 0.5), pickupable("Book", 4.0, 0.5)],
     )
     scene = with_interaction_poses(scene)
     assert scene.unreachable == ("Book|+04.00|+00.90|+00.50",)
@@ -103,7 +82,7 @@ def test_recorded_poses_are_always_included_when_navigable():
         0,
         recorded_poses=(Pose(3, 2, 90), Pose(30, 30, 0)),
     )
-    scene = with_interaction_poses(scene_with(cells, rect(0, 20, 0, 3), [far]))
+    scene = with_interaction_poses(cells_scene(cells, rect(0, 20, 0, 3), [far]))
     fridge = scene.get(far.object_id)
     assert fridge.poses == (Pose(3, 2, 90),)
     assert fridge.recorded_poses == (Pose(3, 2, 90),)
@@ -112,8 +91,8 @@ def test_recorded_poses_are_always_included_when_navigable():
 
 def test_visibility_matrix_uses_4_metres_and_walls():
     cells = rect(0, 0, 0, 24)
-    target = obj("Apple|+00.00|+00.90|+06.00", 0.0, 6.0)
-    scene = scene_with(cells, cells, [target])
+    target = pickupable("Apple", 0.0, 6.0)
+    scene = cells_scene(cells, cells, [target])
     vis = visibility_matrix(scene)
     states_facing_north = [scene.nav_grid.state(0, j, 0) for j in range(25)]
     seen = [j for j, s in enumerate(states_facing_north) if vis[s, 0]]

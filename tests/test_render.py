@@ -13,6 +13,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.image import imread
+from scene_builders import instance as _obj
+from scene_builders import rooms_scene as _scene
 
 from emtp_bench.alfred.policy import BadInputPolicy
 from emtp_bench.cli.common import EmtpGroup
@@ -21,67 +23,8 @@ from emtp_bench.errors import UnknownNameError
 from emtp_bench.render import render_scene, room_colours, scene_key
 from emtp_bench.render.labels import Label, place_labels
 from emtp_bench.render.style import WALL_COLOUR, agent_colour
-from emtp_bench.scenes.model import Door, ObjectInstance, Pose, Room, Scene, format_object_id
+from emtp_bench.scenes.model import Door, Pose, Scene
 from emtp_bench.scenes.store import write_scenes
-
-
-def _obj(
-    otype: str,
-    x: float,
-    z: float,
-    *,
-    pickupable: bool = False,
-    receptacle: bool = False,
-    parent: ObjectInstance | None = None,
-    room: int = 0,
-    y: float = 0.9,
-) -> ObjectInstance:
-    return ObjectInstance(
-        object_id=format_object_id(otype, x, y, z),
-        type=otype,
-        x=x,
-        y=y,
-        z=z,
-        pickupable=pickupable,
-        receptacle=receptacle,
-        openable=otype in {"Fridge", "Cabinet", "Microwave", "Drawer"},
-        parent=None if parent is None else parent.object_id,
-        room=room,
-    )
-
-
-def _scene(
-    scene_id: str,
-    kind: str,
-    rooms: dict[int, tuple[range, range]],
-    furniture: set[tuple[int, int]],
-    objects: list[ObjectInstance],
-    doors: tuple[Door, ...] = (),
-    room_kinds: dict[int, str] | None = None,
-) -> Scene:
-    footprint, footprint_room = [], []
-    for room, (irange, jrange) in rooms.items():
-        for i in irange:
-            for j in jrange:
-                footprint.append((i, j))
-                footprint_room.append(room)
-    for door in doors:
-        footprint.append((door.i, door.j))
-        footprint_room.append(door.room_a)
-    cells = [(c, r) for c, r in zip(footprint, footprint_room, strict=True) if c not in furniture]
-    kinds = room_kinds or {room: kind for room in rooms}
-    return Scene(
-        scene_id=scene_id,
-        kind=kind,
-        source="synthetic",
-        cells=np.array([c for c, _ in cells], dtype=np.int32),
-        cell_room=np.array([r for _, r in cells], dtype=np.int16),
-        footprint=np.array(footprint, dtype=np.int32),
-        footprint_room=np.array(footprint_room, dtype=np.int16),
-        rooms=tuple(Room(room, kinds[room], kinds[room]) for room in sorted(rooms)),
-        doors=doors,
-        objects=tuple(objects),
-    )
 
 
 def kitchen_room() -> Scene:
