@@ -154,10 +154,12 @@ def extra_schemas() -> dict[str, dict[str, Any]]:
     """Schemas of documents that are not table rows (goals, submissions, recipes ...)."""
     from emtp_bench.records.documents import GOAL_JSON_SCHEMA, SUBMISSION_JSON_SCHEMA
     from emtp_bench.records.recipe import RECIPE_JSON_SCHEMA
+    from emtp_bench.records.scores import SCORES_JSON_SCHEMA
 
     return {
         "goal": GOAL_JSON_SCHEMA,
         "recipe": RECIPE_JSON_SCHEMA,
+        "scores": SCORES_JSON_SCHEMA,
         "submission": SUBMISSION_JSON_SCHEMA,
     }
 

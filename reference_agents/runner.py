@@ -16,14 +16,15 @@ from typing import Any
 from emtp_bench import EmtpError
 from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
 from emtp_bench.scoring.submission import validate
-from reference_agents.team import make_policy
+from reference_agents.registry import parse_agent
+from reference_agents.team import OracleNeedsAnswersError, make_policy
 
 # workers -------------------------------------------------------------------------------------
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(split_dir: str, reader: str) -> None:
-    _WORKER["episodes"] = SplitEpisodes(split_dir)
+def _init_worker(split_dir: str, reader: str, answers: str | None = None) -> None:
+    _WORKER["episodes"] = SplitEpisodes(split_dir, answers)
     _WORKER["reader"] = reader
 
 
@@ -73,9 +74,12 @@ def run_split(
     reader: str = "auto",
     progress: bool = True,
     episode_ids: Sequence[str] | None = None,
+    answers: Path | str | None = None,
 ) -> RunSummary:
     """Run ``agent`` on the split's episodes (the first ``limit`` by id) into ``out``."""
-    return run_many(split_dir, [(agent, out)], workers, limit, reader, progress, episode_ids)[0]
+    return run_many(
+        split_dir, [(agent, out)], workers, limit, reader, progress, episode_ids, answers=answers
+    )[0]
 
 
 def run_many(
@@ -87,13 +91,20 @@ def run_many(
     progress: bool = True,
     episode_ids: Sequence[str] | None = None,
     report: Callable[[RunSummary], None] | None = None,
+    answers: Path | str | None = None,
 ) -> list[RunSummary]:
     """Run each ``(agent, out)`` of ``runs`` in turn, sharing one pool of ``workers``
-    processes; each submission is validated before the next agent starts."""
+    processes; each submission is validated before the next agent starts. On a public
+    split, ``answers`` (the release's private key) is what Oracle-TD agents need."""
     for agent, _ in runs:
         make_policy(agent, reader=reader)  # fail early on a bad name
     split_dir = Path(split_dir)
-    episodes = SplitEpisodes(split_dir)
+    episodes = SplitEpisodes(split_dir, answers)
+    if episodes.split.public and episodes.split.answers is None:
+        for agent, _ in runs:
+            if parse_agent(agent).decomposition == "oracle" and parse_agent(agent).kind != "random":
+                first = episodes.episode_ids[0] if episodes.episode_ids else "-"
+                raise OracleNeedsAnswersError(agent, first)
     ids = list(episode_ids) if episode_ids is not None else episodes.episode_ids
     if limit is not None:
         ids = ids[: max(0, limit)]
@@ -107,7 +118,7 @@ def run_many(
             max_workers=workers,
             mp_context=mp.get_context("spawn"),
             initializer=_init_worker,
-            initargs=(str(split_dir), reader),
+            initargs=(str(split_dir), reader, None if answers is None else str(answers)),
         )
     else:
         _WORKER.update(episodes=episodes, reader=reader)

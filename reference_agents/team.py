@@ -17,6 +17,7 @@ import weakref
 
 import numpy as np
 
+from emtp_bench import EmtpError
 from emtp_bench.policy import EpisodeContext, Policy
 from reference_agents.controller import AgentController, Setup
 from reference_agents.costs import StageFields
@@ -45,6 +46,17 @@ def revealed_types(task: TaskModel, accepted: tuple[str, ...]) -> tuple[str, ...
     return tuple(dict.fromkeys(types))
 
 
+class OracleNeedsAnswersError(EmtpError):
+    """An Oracle-TD agent on a public split: it reads the goal, which the release withholds."""
+
+    def __init__(self, agent: str, episode_id: str):
+        super().__init__(
+            f"agent '{agent}' uses Oracle-TD, which reads the episode's goal, and episode "
+            f"{episode_id} is on a public split whose answers are withheld: run it on the full "
+            "build, or give it the release's private answer key (SplitEpisodes(..., answers=KEY))"
+        )
+
+
 class PlannerTeam:
     """The heuristic planners (any decomposition x allocation x communication)."""
 
@@ -70,6 +82,8 @@ class PlannerTeam:
         starts = tuple(world.grid.state(i, j, h) for i, j, h in spec.starts)
         active = (0,) if self.config.single else tuple(range(spec.n_agents))
         oracle_td = self.config.decomposition == "oracle"
+        if oracle_td and spec.goal is None:
+            raise OracleNeedsAnswersError(self.name, context.episode_id)
         slots = goal_slots(spec.goal, world.rules, task) if oracle_td else ()
         accepted = tuple(dict.fromkeys(r for slot in slots for r in slot))
         oracle_ta = self.config.allocation.startswith("oracle")
@@ -151,4 +165,4 @@ def make_policy(name: str, reader: str = "auto") -> Policy:
     return PlannerTeam(config, reader=reader)
 
 
-__all__ = ["PlannerTeam", "RandomActions", "make_policy"]
+__all__ = ["OracleNeedsAnswersError", "PlannerTeam", "RandomActions", "make_policy"]

@@ -11,6 +11,7 @@ from emtp_bench.cli.common import EmtpGroup
 from emtp_bench.cli.kb import kb_group
 from emtp_bench.cli.mine import mine_command
 from emtp_bench.cli.paraphrase import paraphrase_command
+from emtp_bench.cli.release import release_command
 from emtp_bench.cli.render import render_group
 from emtp_bench.cli.scenes import scenes_group
 from emtp_bench.cli.schemas import schemas_group
@@ -36,6 +37,7 @@ cli.add_command(validate_command)
 cli.add_command(audit_command)
 cli.add_command(expert_command)
 cli.add_command(paraphrase_command)
+cli.add_command(release_command)
 
 
 def main() -> None:

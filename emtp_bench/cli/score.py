@@ -19,11 +19,19 @@ from emtp_bench.scoring.score import score
     "--submission", required=True, type=click.Path(path_type=Path), help="Submission JSONL."
 )
 @click.option("--out", required=True, type=click.Path(path_type=Path), help="Report directory.")
+@click.option(
+    "--answers",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Private answer key of a public split's release (emtp-bench release).",
+)
 @quiet_option()
-def score_command(split_dir: Path, submission: Path, out: Path, quiet: bool) -> None:
+def score_command(
+    split_dir: Path, submission: Path, out: Path, answers: Path | None, quiet: bool
+) -> None:
     """Validate, replay and score; write scores.json, results.parquet and table.md."""
     with progress_bars(not quiet) as progress:
-        report = score(split_dir, submission, out, progress)
+        report = score(split_dir, submission, out, progress, answers=answers)
     console.print(markdown_table(report.scores, title=str(submission)))
     if report.missing:
         shown = ", ".join(report.missing[:10])

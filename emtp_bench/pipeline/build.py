@@ -29,6 +29,7 @@ from emtp_bench.pipeline.recipe import SPLIT_NAMES, Recipe
 from emtp_bench.pipeline.splits import check_leakage, file_splits, proportional_splits
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
 from emtp_bench.records.task import TaskRow
+from emtp_bench.release.card import write_card
 from emtp_bench.rng import make_rng
 from emtp_bench.scenes.model import Scene
 from emtp_bench.scenes.store import write_scenes
@@ -399,6 +400,7 @@ def write_dataset(
             sorted(report.episode_report.scenes_without_episodes.items())
         ),
     }
+    manifest.add(root, write_card(root, manifest), None)  # README.md, the dataset card
     manifest.write(root)
 
 

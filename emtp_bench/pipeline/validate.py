@@ -1,11 +1,14 @@
-"""Check a built dataset: files against the manifest, tables against their schemas,
-demonstrations against episodes, and no scene in two splits. Every problem is collected
-and reported at once."""
+"""Check a built dataset or a public release: files against the manifest (sha256 and row
+counts), tables against their schemas, demonstrations against episodes, and no scene in two
+splits. A release's withheld splits hold only public episodes (no tasks, no
+demonstrations). Every problem is collected and reported at once."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+
+import pyarrow.parquet as pq
 
 from emtp_bench.errors import EmtpError
 from emtp_bench.io.manifest import Manifest
@@ -14,6 +17,7 @@ from emtp_bench.pipeline.layout import SPLIT_TABLES
 from emtp_bench.pipeline.recipe import SPLIT_NAMES
 from emtp_bench.pipeline.splits import check_leakage
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
+from emtp_bench.records.release import PublicEpisodeRow
 from emtp_bench.records.scene import SceneRow
 from emtp_bench.records.task import TaskRow
 from emtp_bench.scenes.model import Scene
@@ -37,14 +41,45 @@ def _read(path: Path, cls, problems: list[str]):
         return None
 
 
+def _row_counts(directory: Path, manifest: Manifest) -> list[str]:
+    """Parquet files whose row count differs from the manifest's."""
+    problems = []
+    for rel, entry in sorted(manifest.files.items()):
+        path = directory / rel
+        if "rows" not in entry or not rel.endswith(".parquet") or not path.is_file():
+            continue
+        try:
+            rows = pq.read_metadata(path).num_rows
+        except (OSError, ValueError) as exc:
+            problems.append(f"{rel}: not a readable Parquet file ({exc})")
+            continue
+        if rows != entry["rows"]:
+            problems.append(f"{rel}: {rows} rows, the manifest says {entry['rows']}")
+    return problems
+
+
+def _public_split(directory: Path, split: str, problems: list[str]):
+    """A release's withheld split: public episodes only."""
+    for name in ("tasks", "demonstrations"):
+        if (directory / split / f"{name}.parquet").exists():
+            problems.append(f"{split}/{name}.parquet: a withheld split must not ship its {name}")
+    return _read(directory / split / "episodes.parquet", PublicEpisodeRow, problems)
+
+
 def validate_dataset(directory: Path) -> int:
     """Number of files checked; raise :class:`DatasetInvalid` listing every problem."""
     directory = Path(directory)
     manifest = Manifest.read(directory)
-    problems = manifest.verify(directory)
+    problems = manifest.verify(directory) + _row_counts(directory, manifest)
+    withheld = set(manifest.provenance.get("withheld", [])) if manifest.kind == "release" else set()
     scenes = _read(directory / "scenes.parquet", SceneRow, problems)
     episode_scenes: dict[str, set[str]] = {}
     for split in SPLIT_NAMES:
+        if split in withheld:
+            public = _public_split(directory, split, problems)
+            if public is not None:
+                episode_scenes[split] = set(public.column("scene_id").to_pylist())
+            continue
         tables = {
             name: _read(directory / split / f"{name}.parquet", TABLE_TYPES[name], problems)
             for name in SPLIT_TABLES

@@ -23,9 +23,10 @@ def episode_seed(episode_id: str) -> int:
 
 @dataclass(frozen=True)
 class EpisodeContext:
-    """What a policy is given for an episode. ``spec.goal`` is for oracle agents only; the
-    others read the instruction, the static world (floor plan, and instance tables only for
-    instances they have seen) and their observations."""
+    """What a policy is given for an episode. ``spec.goal`` is for oracle agents only (it is
+    None on a public split, whose answers are withheld: docs/release.md); the others read
+    the instruction, the static world (floor plan, and instance tables only for instances
+    they have seen) and their observations."""
 
     episode_id: str
     spec: EpisodeSpec
@@ -51,11 +52,12 @@ def _instructions(split_dir: Path) -> dict[str, str]:
 class SplitEpisodes:
     """A split's episodes as :class:`EpisodeContext` objects (worlds cached per scene).
 
-    The knowledge base is the build's (``<build>/kb``), else the bundled one."""
+    The knowledge base is the build's (``<build>/kb``), else the bundled one. On a public
+    split ``answers`` (the release's private key) gives oracle agents their goals."""
 
-    def __init__(self, split_dir: Path | str):
+    def __init__(self, split_dir: Path | str, answers: Path | str | None = None):
         self.path = Path(split_dir)
-        self.split = SplitData(self.path)
+        self.split = SplitData(self.path, answers)
         self.instructions = _instructions(self.path)
         kb_dir = self.path.parent / "kb"
         self.kb = KnowledgeBase.load(kb_dir) if kb_dir.is_dir() else KnowledgeBase.bundled()

@@ -18,13 +18,28 @@ REGISTRY: dict[str, type] = {}
 
 
 def col(
-    arrow_type: pa.DataType, doc: str, *, nullable: bool = False, default: Any = dataclasses.MISSING
+    arrow_type: pa.DataType,
+    doc: str,
+    *,
+    nullable: bool = False,
+    default: Any = dataclasses.MISSING,
+    unit: str | None = None,
 ):
-    """Declare a record field with its Arrow type and description."""
-    metadata = {"arrow": arrow_type, "doc": doc, "nullable": nullable}
+    """Declare a record field with its Arrow type, description and unit (for the dataset
+    card's column dictionary; None for names, ids and counts of things)."""
+    metadata = {"arrow": arrow_type, "doc": doc, "nullable": nullable, "unit": unit}
     if default is dataclasses.MISSING:
         return dataclasses.field(metadata=metadata)
     return dataclasses.field(default=default, metadata=metadata)
+
+
+def doc_field(
+    name: str, arrow_type: pa.DataType, doc: str, *, unit: str | None = None, nullable: bool = False
+) -> pa.Field:
+    """A field of a nested (struct) type with its description and unit as Arrow metadata,
+    so the column dictionary documents nested fields from the same definition."""
+    metadata = {"doc": doc} if unit is None else {"doc": doc, "unit": unit}
+    return pa.field(name, arrow_type, nullable=nullable, metadata=metadata)
 
 
 def record(table: str, doc: str):

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
-from emtp_bench.records.declare import col, record
+from emtp_bench.records.declare import col, doc_field, record
 from emtp_bench.records.scene import POSE_TYPE
 
 
@@ -16,18 +16,20 @@ def _list(t: pa.DataType) -> pa.DataType:
 
 CLAUSE_TYPE = pa.struct(
     [
-        pa.field("var", pa.int8(), nullable=False),
-        pa.field("kind", pa.string(), nullable=False),
-        pa.field("object_type", pa.string(), nullable=False),
-        pa.field("action", pa.string(), nullable=True),
-        pa.field("receptacle_types", _list(pa.string()), nullable=False),
-        pa.field("grades", _list(pa.float64()), nullable=False),
+        doc_field("var", pa.int8(), "object-instance variable the clause binds"),
+        doc_field("kind", pa.string(), "processed (state flag set) or placed (in or on)"),
+        doc_field("object_type", pa.string(), "type of the instance the variable binds"),
+        doc_field("action", pa.string(), "heat, cool or clean (processed clauses)", nullable=True),
+        doc_field("receptacle_types", _list(pa.string()), "receptacle types that satisfy it"),
+        doc_field(
+            "grades", _list(pa.float64()), "grade in [0, 1] of each type, aligned (empty: all 1)"
+        ),
     ]
 )
 GOAL_TYPE = pa.struct(
     [
-        pa.field("clauses", _list(CLAUSE_TYPE), nullable=False),
-        pa.field("after", _list(_list(pa.int8())), nullable=False),
+        doc_field("clauses", _list(CLAUSE_TYPE), "conditions that must all hold"),
+        doc_field("after", _list(_list(pa.int8())), "ordering (a, b): clause b holds after a"),
     ]
 )
 

@@ -6,46 +6,45 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
-from emtp_bench.records.declare import col, record
+from emtp_bench.records.declare import col, doc_field, record
 
 POSE_TYPE = pa.struct(
     [
-        pa.field("i", pa.int32(), nullable=False),
-        pa.field("j", pa.int32(), nullable=False),
-        pa.field("heading", pa.int16(), nullable=False),
+        doc_field("i", pa.int32(), "cell x index (x = i * 0.25 m)", unit="cells"),
+        doc_field("j", pa.int32(), "cell z index (z = j * 0.25 m)", unit="cells"),
+        doc_field("heading", pa.int16(), "0 faces +z, 90 faces +x", unit="degrees"),
     ]
 )
 ROOM_TYPE = pa.struct(
     [
-        pa.field("room", pa.int16(), nullable=False),
-        pa.field("kind", pa.string(), nullable=False),
-        pa.field("name", pa.string(), nullable=False),
+        doc_field("room", pa.int16(), "room number within the scene"),
+        doc_field("kind", pa.string(), "kitchen, living_room, bedroom or bathroom"),
+        doc_field("name", pa.string(), "the room's scene id (a house's member) or its kind"),
     ]
 )
 DOOR_TYPE = pa.struct(
     [
-        pa.field("i", pa.int32(), nullable=False),
-        pa.field("j", pa.int32(), nullable=False),
-        pa.field("room_a", pa.int16(), nullable=False),
-        pa.field("room_b", pa.int16(), nullable=False),
+        doc_field("i", pa.int32(), "door cell x index", unit="cells"),
+        doc_field("j", pa.int32(), "door cell z index", unit="cells"),
+        doc_field("room_a", pa.int16(), "room on one side"),
+        doc_field("room_b", pa.int16(), "room on the other side"),
     ]
 )
+_POSES = pa.list_(pa.field("item", POSE_TYPE, nullable=False))
 OBJECT_TYPE = pa.struct(
     [
-        pa.field("object_id", pa.string(), nullable=False),
-        pa.field("type", pa.string(), nullable=False),
-        pa.field("x", pa.float64(), nullable=False),
-        pa.field("y", pa.float64(), nullable=False),
-        pa.field("z", pa.float64(), nullable=False),
-        pa.field("pickupable", pa.bool_(), nullable=False),
-        pa.field("receptacle", pa.bool_(), nullable=False),
-        pa.field("openable", pa.bool_(), nullable=False),
-        pa.field("parent", pa.string(), nullable=True),
-        pa.field("room", pa.int16(), nullable=False),
-        pa.field("poses", pa.list_(pa.field("item", POSE_TYPE, nullable=False)), nullable=False),
-        pa.field(
-            "recorded_poses", pa.list_(pa.field("item", POSE_TYPE, nullable=False)), nullable=False
-        ),
+        doc_field("object_id", pa.string(), "instance id, AI2-THOR style Type|x|y|z"),
+        doc_field("type", pa.string(), "AI2-THOR object type"),
+        doc_field("x", pa.float64(), "position x", unit="m"),
+        doc_field("y", pa.float64(), "position y (height)", unit="m"),
+        doc_field("z", pa.float64(), "position z", unit="m"),
+        doc_field("pickupable", pa.bool_(), "an agent can pick it up"),
+        doc_field("receptacle", pa.bool_(), "things can be put in or on it"),
+        doc_field("openable", pa.bool_(), "it opens (Fridge, Cabinet ...)"),
+        doc_field("parent", pa.string(), "id of the receptacle it lies in or on", nullable=True),
+        doc_field("room", pa.int16(), "room it stands in"),
+        doc_field("poses", _POSES, "interaction poses: (cell, heading) to act on it from"),
+        doc_field("recorded_poses", _POSES, "poses ALFRED recorded (AI2-THOR floor plans)"),
     ]
 )
 

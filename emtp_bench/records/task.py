@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
-from emtp_bench.records.declare import col, record
+from emtp_bench.records.declare import col, doc_field, record
 from emtp_bench.records.episode import GOAL_TYPE
 
 TASK_TYPES = ("I", "II", "III", "IV")  # IV: "tidy up", beyond the paper
@@ -18,9 +18,9 @@ def _list(t: pa.DataType) -> pa.DataType:
 
 SUBTASK_TYPE = pa.struct(
     [
-        pa.field("verb", pa.string(), nullable=False),
-        pa.field("object", pa.string(), nullable=False),
-        pa.field("receptacle", pa.string(), nullable=False),
+        doc_field("verb", pa.string(), "find, pick, heat, cool, clean, put or throw"),
+        doc_field("object", pa.string(), "object type acted on"),
+        doc_field("receptacle", pa.string(), "receptacle type, or 'blank'"),
     ]
 )
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from emtp_bench.errors import OutputError
+from emtp_bench.errors import InputError, OutputError
 from emtp_bench.io.atomic import atomic_write_text
 from emtp_bench.io.manifest import sha256_file, versions
 from emtp_bench.io.parquet import write_records
@@ -65,7 +65,7 @@ def score_episode(split: SplitData, info: EpisodeInfo, body: dict | None) -> Res
             base, submitted=False, reason="missing", detail="episode not in the submission"
         )
     world = split.world_of(info)
-    joint_actions, problems = parse_actions(body, world, info.n_agents, info.max_steps)
+    joint_actions, problems = parse_actions(body, world, info.n_agents, info.submission_max_steps)
     try:
         if problems:
             raise MalformedActionError("; ".join(problems))
@@ -144,25 +144,36 @@ class ScoreReport:
 
 
 def score(
-    split_dir: Path, submission: Path, out: Path | None = None, progress: Progress | None = None
+    split_dir: Path | str,
+    submission: Path | str,
+    out: Path | str | None = None,
+    progress: Progress | None = None,
+    answers: Path | str | None = None,
 ) -> ScoreReport:
-    """Validate ``submission`` against the split, replay it, and write the reports to ``out``."""
+    """Validate ``submission`` against the split, replay it, and write the reports to ``out``.
+
+    A public split of a release needs its private answer key (``answers``); scored with
+    it, every figure equals that of the full split (docs/release.md)."""
     if out is not None and Path(out).exists() and not Path(out).is_dir():
         raise OutputError(f"{out}: exists and is not a directory (--out takes a report directory)")
-    split = SplitData(split_dir)
+    split = SplitData(split_dir, answers)
+    if not split.scorable:
+        raise InputError(
+            split_dir, None, "a full split, or its release's answer key (--answers PRIVATE_FILE)"
+        )
     checked = validate(Path(submission), split)
     if checked.problems:
         raise SubmissionError(Path(submission), checked.problems)
     rows = []
     total = len(split.episodes)
-    for episode_id in sorted(split.episodes):
+    for episode_id in split.scoring_order():
         info = split.episodes[episode_id]
         located = checked.offsets.get(episode_id)
         body = read_episode_line(Path(submission), located[0]) if located else None
         rows.append(score_episode(split, info, body))
         if progress:
             progress("replay", 1, total)
-    missing = [r.episode_id for r in rows if not r.submitted]
+    missing = sorted(r.episode_id for r in rows if not r.submitted)
     scores = {
         "overall": aggregate(rows),
         "by_setting": breakdown(rows, lambda r: r.setting, "setting"),
@@ -181,13 +192,30 @@ def score(
             "versions": versions(),
         },
     }
+    if split.answers is not None:
+        scores["provenance"]["answers_sha256"] = split.answers.sha256
     report = ScoreReport(scores, rows, missing)
     if out is not None:
         write_report(report, Path(out))
     return report
 
 
+def check_scores(scores: dict[str, Any], where: str = "scores.json") -> None:
+    """Raise if ``scores`` does not follow ``schemas/scores.schema.json``."""
+    import jsonschema
+
+    from emtp_bench.records.scores import SCORES_JSON_SCHEMA
+
+    error = jsonschema.exceptions.best_match(
+        jsonschema.Draft202012Validator(SCORES_JSON_SCHEMA).iter_errors(scores)
+    )
+    if error is not None:
+        field = "/".join(str(p) for p in error.absolute_path) or None
+        raise InputError(where, field, "a score report following scores.schema.json", error.message)
+
+
 def write_report(report: ScoreReport, out: Path) -> None:
+    check_scores(report.scores, str(out / "scores.json"))
     out.mkdir(parents=True, exist_ok=True)
     write_records(ResultRow, report.rows, out / "results.parquet")
     atomic_write_text(

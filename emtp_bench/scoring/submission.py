@@ -220,7 +220,7 @@ def validate(path: Path, split) -> ValidatedSubmission:
                 continue
             problems = _check_diagnostics(body, info.n_agents)
             _, action_problems = parse_actions(
-                body, split.world_of(info), info.n_agents, info.max_steps
+                body, split.world_of(info), info.n_agents, info.submission_max_steps
             )
             problems.extend(action_problems)
             if problems:

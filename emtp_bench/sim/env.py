@@ -5,7 +5,8 @@ made by :func:`emtp_bench.make_env`):
 
 * agents ``agent_0 .. agent_{N-1}``; an agent that sends ``Stop`` terminates, all agents
   terminate when the goal holds (reward 1.0 each at that step), and all are truncated at
-  ``max_steps``;
+  ``max_steps``; an episode of a public split (no goal, docs/release.md) never terminates on
+  success: its reward stays 0 and the scorer judges the submission against the answer key;
 * moves ``0 .. 4 + 5 * n_objects``: 0-4 MoveAhead, RotateLeft, RotateRight, Wait, Stop;
   then PickupObject, PutObject, HeatObject, CoolObject, CleanObject for each object in
   scene order (``5 + kind * n_objects + k``);
@@ -299,7 +300,9 @@ class EmtpParallelEnv(ParallelEnv):
         ]
         self.world_state, info = transition(self.world, self.world_state, joint)
         self._results = list(info.results)
-        done = self.episode.goal.holds(self.world, self.world_state)
+        done = self.episode.goal is not None and self.episode.goal.holds(
+            self.world, self.world_state
+        )
         return self._finish_step(outbox, done)
 
     # global state and pictures --------------------------------------------------------------

@@ -21,14 +21,16 @@ from emtp_bench.sim.world import World
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """What the simulator needs to run an episode."""
+    """What the simulator needs to run an episode. ``goal`` is None on a public split of a
+    release (its answers withheld): the episode then ends only when every agent has stopped
+    or at ``max_steps``, and the scorer finds the success step by replay."""
 
     episode_id: str
     scene: Scene
     rules: Rules
     starts: tuple[tuple[int, int, int], ...]  # (i, j, heading) per agent
-    goal: Goal
-    lenient_goal: Goal
+    goal: Goal | None
+    lenient_goal: Goal | None
     max_steps: int
 
     @property

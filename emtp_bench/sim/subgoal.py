@@ -171,7 +171,9 @@ class SubgoalParallelEnv(EmtpParallelEnv):
             )
             self._results = list(info.results)
             low_steps += 1
-            done = self.episode.goal.holds(self.world, self.world_state)
+            done = self.episode.goal is not None and self.episode.goal.holds(
+                self.world, self.world_state
+            )
             if done or self.world_state.step >= self.episode.max_steps:
                 break
             if all(a.stopped for a in self.world_state.agents):
