@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import pyarrow as pa
 
+from emtp_bench.records.declare import col, record
 from emtp_bench.records.episode import GOAL_TYPE
 from emtp_bench.records.scene import POSE_TYPE
-from emtp_bench.records.declare import col, record
 
 
 def _list(t: pa.DataType) -> pa.DataType:
