@@ -15,7 +15,11 @@ from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
 
 @click.command("build")
 @click.option(
-    "--recipe", "recipe_path", required=True, type=click.Path(path_type=Path), help="Recipe YAML."
+    "--recipe",
+    "recipe_path",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="Recipe file, or a shipped recipe: default, paper, tiny.",
 )
 @click.option(
     "--alfred",

@@ -30,6 +30,7 @@ from emtp_bench.pipeline.splits import check_leakage, file_splits, proportional_
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
 from emtp_bench.records.task import TaskRow
 from emtp_bench.release.card import write_card
+from emtp_bench.resources import DATA_DIRS, shipped_file
 from emtp_bench.rng import make_rng
 from emtp_bench.scenes.model import Scene
 from emtp_bench.scenes.store import write_scenes
@@ -37,7 +38,6 @@ from emtp_bench.sim.rules import Rules
 from emtp_bench.tasks.sampler import SamplerConfig, SampleReport, task_rows
 
 Progress = Callable[[str, int, int], None]
-REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 @dataclass
@@ -122,7 +122,7 @@ def train_floor_plans(scenes: list[Scene], assignment: dict[str, str]) -> set[st
 
 def fixed_train_floor_plans() -> set[str]:
     """The train list of the project's fixed floor-plan split (``splits/ai2thor.json``)."""
-    path = REPO_ROOT / "splits" / "ai2thor.json"
+    path = shipped_file("splits/ai2thor.json")
     return set(json.loads(path.read_text(encoding="utf-8"))["train"])
 
 
@@ -150,7 +150,9 @@ def assign_splits(recipe: Recipe, scenes: list[Scene]) -> dict[str, str]:
     if recipe.get("splits", "assignment") == "file":
         path = Path(recipe.get("splits", "file"))
         if not path.is_absolute():
-            candidates = [Path(recipe.path).parent / path, REPO_ROOT / path, Path.cwd() / path]
+            candidates = [Path(recipe.path).parent / path, Path.cwd() / path]
+            if path.parts and path.parts[0] in DATA_DIRS:
+                candidates.insert(1, shipped_file(path))
             path = next((p for p in candidates if p.is_file()), candidates[0])
         return file_splits(path, scenes)
     return proportional_splits(scenes, recipe.get("splits", "proportions"), recipe.seed)

@@ -19,8 +19,16 @@ import yaml
 
 from emtp_bench.errors import InputError
 from emtp_bench.records.recipe import RECIPE_JSON_SCHEMA, ROOM_KINDS, SPLIT_NAMES
+from emtp_bench.resources import data_dir, recipe_names
 
-__all__ = ["RECIPE_JSON_SCHEMA", "ROOM_KINDS", "SPLIT_NAMES", "Recipe", "load_recipe"]
+__all__ = [
+    "RECIPE_JSON_SCHEMA",
+    "ROOM_KINDS",
+    "SPLIT_NAMES",
+    "Recipe",
+    "load_recipe",
+    "resolve_recipe",
+]
 
 
 @dataclass(frozen=True)
@@ -75,11 +83,26 @@ def _explain(error: jsonschema.ValidationError, where: str) -> InputError:
     )
 
 
+def resolve_recipe(name_or_path: Path | str) -> Path:
+    """The recipe file of a path, or of a shipped recipe's name (``default``, ``paper``,
+    ``tiny``: :func:`emtp_bench.resources.recipe_names`); an existing file wins."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    names = recipe_names()
+    if path.name == str(name_or_path) and path.stem in names and path.suffix in ("", ".yaml"):
+        return data_dir("recipes") / f"{path.stem}.yaml"
+    close = difflib.get_close_matches(path.stem, names, n=1, cutoff=0.5)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    raise InputError(
+        path, None, f"an existing recipe YAML file or a shipped recipe ({', '.join(names)}){hint}"
+    )
+
+
 def load_recipe(path: Path | str) -> Recipe:
-    """Read and validate a recipe file; every problem names the file and the key."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, None, "an existing recipe YAML file")
+    """Read and validate a recipe (a file, or a shipped recipe's name); every problem
+    names the file and the key."""
+    path = resolve_recipe(path)
     try:
         body = yaml.safe_load(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError as exc:
