@@ -8,6 +8,7 @@ import emtp_bench
 from emtp_bench.cli.audit import audit_command
 from emtp_bench.cli.build import build_command, expert_command, validate_command
 from emtp_bench.cli.common import EmtpGroup
+from emtp_bench.cli.compare import compare_command
 from emtp_bench.cli.kb import kb_group
 from emtp_bench.cli.mine import mine_command
 from emtp_bench.cli.paraphrase import paraphrase_command
@@ -38,6 +39,7 @@ cli.add_command(audit_command)
 cli.add_command(expert_command)
 cli.add_command(paraphrase_command)
 cli.add_command(release_command)
+cli.add_command(compare_command)
 
 
 def main() -> None:

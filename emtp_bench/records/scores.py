@@ -17,9 +17,10 @@ FIGURES: dict[str, str] = {
     "graded_SR": "mean graded credit: R times the grade of the receptacle used over the answer's",
     "graded_SPL": "mean of graded credit * L / max(L, D)",
     "lenient_SR": "success rate of the lenient goal (any KB-listed receptacle)",
-    **{f"SR@{b}": f"success within {b[:-1]} times L joint steps" for b in BUDGET_LABELS},
-    **{f"SPL@{b}": f"SPL of the episodes that succeeded within {b[:-1]} L" for b in BUDGET_LABELS},
 }
+for _b in BUDGET_LABELS:
+    FIGURES[f"SR@{_b}"] = f"success within {_b[:-1]} times L joint steps"
+    FIGURES[f"SPL@{_b}"] = f"SPL of the episodes that succeeded within {_b[:-1]} L"
 
 _INTERVAL = {
     "anyOf": [
