@@ -190,15 +190,21 @@ def test_paraphrases_are_deterministic_and_faithful(paraphraser, parser):
 def test_patterns_cover_the_sentence_kinds(paraphraser):
     result = paraphraser.paraphrase(BREAD_III, n=30, seed=0)
     patterns = {p.pattern.split("+")[0] for p in result}
-    assert patterns == {"imperative", "polite", "need", "first_then"}
+    assert patterns == {"imperative", "polite", "need", "question", "state", "first_then"}
     assert any(p.pattern.endswith("+pronoun") and " it " in p.text for p in result)
     for p in result:
+        lower = p.text.lower()
         if p.pattern == "need":
-            assert p.text.startswith("I ")
+            assert any(w in lower for w in ("need", "like", "want", "has to", "get")), p.text
+        if p.pattern.startswith("question"):
+            assert p.text.endswith("?"), p.text
+        if p.pattern.startswith("state"):
+            assert any(w in lower for w in ("warm", "hot")), p.text
         if p.pattern.startswith("polite"):
-            assert p.text.endswith("?") or p.text.startswith("Please")
+            polite = ("please", "would you", "could you", "can you", "i'd like you", "chance")
+            assert any(w in lower for w in polite), p.text
         if p.pattern.startswith("first_then"):
-            assert "then" in p.text
+            assert any(w in lower for w in ("then", "after that", "once done")), p.text
     verbs = {s.phrase for p in result for s in p.substitutions if s.slot == "verb"}
     assert len(verbs) >= 2
     simple = paraphraser.paraphrase(TaskSpec("I", "put", ("Book",), "Shelf"), n=10, seed=0)

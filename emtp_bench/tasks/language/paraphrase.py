@@ -66,14 +66,74 @@ from emtp_bench.tasks.language.wordnet import synonym_source
 from emtp_bench.tasks.spec import TaskSpec
 
 PATTERNS: dict[str, tuple[str, ...]] = {
-    "I": ("imperative", "polite", "need"),
-    "II": ("imperative", "polite", "need"),
-    "III": ("imperative", "polite", "need", "first_then"),
+    "I": ("imperative", "polite", "need", "question", "state"),
+    "II": ("imperative", "polite", "need", "question", "state"),
+    "III": ("imperative", "polite", "need", "question", "state", "first_then"),
     "IV": ("imperative", "polite", "need", "statement"),
 }
-POLITE_FRAMES = ("Could you {s}?", "Can you {s}?", "Would you please {s}?", "Please {s}.")
-NEED_FRAMES = ("I need {np} {vp}.", "I would like {np} {vp}.", "I want {np} {vp}.")
-FIRST_THEN_FRAMES = ("First {a}, then {b}.", "{A} first, and then {b}.", "{A} first, then {b}.")
+POLITE_FRAMES = (
+    "Could you {s}?",
+    "Can you {s}?",
+    "Would you please {s}?",
+    "Please {s}.",
+    "Could you please {s}?",
+    "I'd like you to {s}.",
+    "Can you {s} for me?",
+    "When you get a chance, {s}.",
+    "{S}, please.",
+    "Would you {s}?",
+)
+POLITE_FRAMES_IV = POLITE_FRAMES[:4]  # Type IV's sentences are built from their parts
+#: {NP}/{np}: the object phrase; {vp}: the participle phrase; {is}/{needs}/{has}/{gets}
+#: agree with one object or two
+NEED_FRAMES = (
+    "I need {np} {vp}.",
+    "I would like {np} {vp}.",
+    "I want {np} {vp}.",
+    "I'd like {np} {vp}.",
+    "{NP} {needs} to be {vp}.",
+    "{NP} {has} to be {vp}.",
+    "Please get {np} {vp}.",
+    "Let's get {np} {vp}.",
+)
+NEED_FRAMES_IV = NEED_FRAMES[:3]
+QUESTION_FRAMES = (
+    "Can {np} be {vp}?",
+    "Could {np} be {vp}, please?",
+    "Could {np} get {vp}?",
+    "Would you see that {np} {is} {vp}?",
+)
+#: {adj}: a state of the action; {b}: Type III's put clause
+STATE_FRAMES = (
+    "{NP} should be {adj}.",
+    "Make sure {np} {is} {adj}.",
+    "I want {np} to be {adj}.",
+    "I'd like {np} {adj}, please.",
+    "{NP} {needs} to be {adj}.",
+)
+STATE_FRAMES_III = (
+    "Make sure {np} {is} {adj}, then {b}.",
+    "{NP} should be {adj}; then {b}.",
+    "I want {np} {adj}, so {b}.",
+    "{NP} should end up {adj}. Then {b}.",
+    "Once {np} {is} {adj}, {b}.",
+)
+#: Predicative states of the processes, weighted by their uses in ALFRED's train task
+#: descriptions (word counts, all senses): warm 368, hot 139; chilled 1246, cold 545, cool
+#: 311; clean 1113, washed 345, rinsed 190.
+STATE_WORDS: dict[str, tuple[tuple[str, int], ...]] = {
+    "heat": (("warm", 368), ("hot", 139)),
+    "cool": (("chilled", 1246), ("cold", 545), ("cool", 311)),
+    "clean": (("clean", 1113), ("washed", 345), ("rinsed", 190)),
+}
+FIRST_THEN_FRAMES = (
+    "First {a}, then {b}.",
+    "{A} first, and then {b}.",
+    "{A} first, then {b}.",
+    "{A}. After that, {b}.",
+    "{A}; once that's done, {b}.",
+    "{A}, and once done, {b}.",
+)
 SEQUENCE_WORDS = frozenset(("then", "afterwards"))
 KEEP_CASE = frozenset(("I", "TV", "CD"))
 DISCARD_REASONS = (
@@ -142,6 +202,7 @@ class _Candidate:
     substitutions: tuple[Substitution, ...]
     base: str = ""
     text: str | None = None
+    choice: float = 0.0  # a uniform draw for the pattern's own choices (the state word)
 
 
 def expected_parse(spec: TaskSpec) -> ParsedInstruction:
@@ -343,7 +404,8 @@ class Paraphraser:
         pattern = patterns[int(rng.integers(len(patterns)))]
         pronoun = bool(rng.random() < 0.5) and spec.task_type == "III" and pattern != "need"
         shift = bool(rng.random() < 0.5)
-        frame = int(rng.integers(12))
+        frame = int(rng.integers(120))
+        choice = float(rng.random())
         subs: list[Substitution] = []
         values: dict[str, str] = {}
         if spec.task_type == "IV":  # the task's objects lie in its scene: name each one only
@@ -370,7 +432,9 @@ class Paraphraser:
             values["objects"] = coordination([nouns[i] for i in order], oxford, shared)
             if not says_verb(template.text, pattern):
                 subs = [s for s in subs if s.slot != "verb"]
-            return _Candidate(template, pattern, False, shift, frame, values, tuple(subs))
+            return _Candidate(
+                template, pattern, False, shift, frame, values, tuple(subs), choice=choice
+            )
         single = spec.task_type != "II"  # "both a tomato and an apple" reads badly
         values["object"] = _article(pick("object", spec.objects[0]), single and indefinite[0])
         if spec.task_type == "II":
@@ -382,7 +446,9 @@ class Paraphraser:
             values["prep"] = preposition_for(spec.put_receptacle)
         used = set(template.slots)
         subs = [s for s in subs if s.slot in used]
-        return _Candidate(template, pattern, pronoun, shift, frame, values, tuple(subs))
+        return _Candidate(
+            template, pattern, pronoun, shift, frame, values, tuple(subs), choice=choice
+        )
 
     # realisation ----------------------------------------------------------------------------
     def _realise(self, candidates: list[_Candidate]) -> None:
@@ -404,7 +470,11 @@ class Paraphraser:
     @staticmethod
     def _tidy(cand: _Candidate) -> str:
         """A Type IV candidate's sentence, built from its parts (:mod:`.tidy`)."""
-        frames = {"polite": POLITE_FRAMES, "need": NEED_FRAMES, "statement": STATEMENT_FRAMES}
+        frames = {
+            "polite": POLITE_FRAMES_IV,
+            "need": NEED_FRAMES_IV,
+            "statement": STATEMENT_FRAMES,
+        }
         options = frames.get(cand.pattern, ("",))
         frame = options[cand.frame % len(options)]
         text = tidy_sentence(cand.template.text, cand.values, cand.pattern, cand.shift, frame)
@@ -425,7 +495,7 @@ class Paraphraser:
                 for det in (c for c in other.children if c.lower_ in ("a", "an")):
                     words.set(det.i, "the")
         cand.pronoun = bool(words.pronouns)  # labelled only if a repetition was replaced
-        if cand.pattern == "need":
+        if cand.pattern in ("need", "question"):
             return self._need(cand, verbs, mentions)
         particles = {
             split_phrase(cand.values[slot])[1]
@@ -438,7 +508,10 @@ class Paraphraser:
             return _sentence(words.text())
         if cand.pattern == "polite":
             frame = POLITE_FRAMES[cand.frame % len(POLITE_FRAMES)]
-            return _sentence(frame.format(s=_lower_first(words.text(strip_punct=True))))
+            said = _lower_first(words.text(strip_punct=True))
+            return _sentence(frame.format(s=said, S=_upper_first(said)))
+        if cand.pattern == "state":
+            return self._state(cand, verbs, mentions, words)
         if cand.pattern == "first_then":
             second = verbs[-1][0]
             if len(verbs) < 2 or verbs[-1][1] != "put":
@@ -449,15 +522,43 @@ class Paraphraser:
             return _sentence(frame.format(a=a_text, A=_upper_first(a_text), b=b))
         raise EmtpError(f"unknown sentence pattern {cand.pattern!r}")
 
-    def _need(self, cand: _Candidate, verbs: list[tuple], mentions: list) -> str:
-        """ "I need {np} {participle phrase}": the object(s), then each action's participle."""
+    def _state(self, cand: _Candidate, verbs: list[tuple], mentions: list, words) -> str:
+        """ "The bread should be warm." / "Make sure the bread is warm, then put it on the
+        counter.": the object phrase, a state word of the action (weighted by ALFRED's use)
+        and, for Type III, the put clause."""
+        action = verbs[0][1]
+        states = STATE_WORDS.get(action)
+        noun_phrase, plural = self._noun_phrase(cand, mentions)
+        if states is None:  # put and throw have no state: say what is needed
+            cand.pattern = "need"
+            return self._need(cand, verbs, mentions)
+        adjective = _weighted(states, cand.choice)
+        forms = _agreement(noun_phrase, plural)
+        if cand.template.task_type == "III":
+            second = verbs[-1][0]
+            if len(verbs) < 2 or verbs[-1][1] != "put":
+                raise _Unanalysable
+            _a, b = words.split_before(second)
+            frame = STATE_FRAMES_III[cand.frame % len(STATE_FRAMES_III)]
+            return _sentence(frame.format(adj=adjective, b=b, **forms))
+        frame = STATE_FRAMES[cand.frame % len(STATE_FRAMES)]
+        return _sentence(frame.format(adj=adjective, **forms))
+
+    def _noun_phrase(self, cand: _Candidate, mentions: list) -> tuple[str, bool]:
+        """The object phrase of a need, question or state sentence, and whether it is plural
+        (two objects)."""
         mentions = _noun_mentions(mentions)
         if not mentions:
             raise _Unanalysable
         texts = list(dict.fromkeys(_text(m) for m in mentions))
         if cand.template.task_type == "III":
             texts = texts[:1]
-        noun_phrase = " and ".join(texts)
+        return " and ".join(texts), cand.template.task_type == "II"
+
+    def _need(self, cand: _Candidate, verbs: list[tuple], mentions: list) -> str:
+        """ "I need {np} {participle phrase}": the object(s), then each action's participle
+        (the ``question`` pattern asks it: "Can the bread be heated?")."""
+        noun_phrase, plural = self._noun_phrase(cand, mentions)
         parts: list[str] = []
         for verb, action in verbs:
             phrase = self.parser.verb_phrase_candidates(verb)[0]
@@ -469,8 +570,10 @@ class Paraphraser:
                 part += " " + _text(dest[0])
             if part not in parts:
                 parts.append(part)
-        frame = NEED_FRAMES[cand.frame % len(NEED_FRAMES)]
-        return _sentence(frame.format(np=noun_phrase, vp=" and ".join(parts)))
+        frames = QUESTION_FRAMES if cand.pattern == "question" else NEED_FRAMES
+        frame = frames[cand.frame % len(frames)]
+        forms = _agreement(noun_phrase, plural)
+        return _sentence(frame.format(vp=" and ".join(parts), **forms))
 
 
 class _Unanalysable(Exception):
@@ -581,6 +684,29 @@ def _article(noun: str, indefinite: bool) -> str:
     if not indefinite or noun.lower() in DEFINITE_ONLY:
         return f"the {noun}"
     return f"{'an' if noun[:1].lower() in 'aeiou' else 'a'} {noun}"
+
+
+def _agreement(noun_phrase: str, plural: bool) -> dict[str, str]:
+    """The frame fields of an object phrase: itself, capitalised, and verbs agreeing with it."""
+    return {
+        "np": noun_phrase,
+        "NP": _upper_first(noun_phrase),
+        "is": "are" if plural else "is",
+        "needs": "need" if plural else "needs",
+        "has": "have" if plural else "has",
+        "gets": "get" if plural else "gets",
+    }
+
+
+def _weighted(words: tuple[tuple[str, int], ...], u: float) -> str:
+    """The word whose share of the total weight covers ``u`` (a uniform draw in [0, 1))."""
+    total = sum(w for _word, w in words)
+    edge = 0.0
+    for word, weight in words:
+        edge += weight / total
+        if u < edge:
+            return word
+    return words[-1][0]
 
 
 def _lower_first(text: str) -> str:

@@ -67,6 +67,11 @@ UNDER_PREPS = frozenset("under underneath beneath below".split())
 #: what "under X" puts a thing into: the cabinet under the sink, the coffee machine's spout
 UNDER_PLACES = {"SinkBasin": "Cabinet", "Sink": "Cabinet", "CoffeeMachine": "CoffeeMachine"}
 #: a knife named beside another object in a sentence about cutting is the tool, not a target
+#: prepositions that locate a destination rather than name another ("the drawer at the end
+#: of the counter", "the bench in front of the couch")
+LOCATORS = frozenset(
+    "of at under underneath beneath below near by beside behind next above".split()
+)
 CUTTERS = frozenset(("Knife", "ButterKnife"))
 CUTTING_WORDS = frozenset("slice cut chop dice sliced".split())
 PREDICATE_DEPS = frozenset("acomp oprd xcomp ccomp dobj".split())
@@ -351,6 +356,8 @@ class InstructionParser:
                 and (root.i not in verb_ids or self._verb_action(root) is None)
             ):  # a misparse hung the phrases on another head
                 place = self._destination_mention(root)
+            if place is None and action == "put" and _says_back(verb):
+                place = self._source_mention(doc)  # "take it from the cabinet, put it back"
             receptacle = place.type if place is not None else None
             if place is not None:
                 mentions.setdefault(place.index, place)
@@ -481,11 +488,16 @@ class InstructionParser:
             stack.extend(c for c in prep.children if c.dep_ == "prep")
             for pobj in pobjs:
                 for noun in (pobj, *(c for c in pobj.children if c.dep_ == "conj")):
-                    if destination and not _beside(prep, noun):
+                    named = destination and not _beside(prep, noun)
+                    if named:
                         found.append(noun)
                         if below:
                             under.add(noun.i)
-                    stack.extend(c for c in noun.children if c.dep_ == "prep")
+                    for child in (c for c in noun.children if c.dep_ == "prep"):
+                        # "in the drawer under the sink", "in the bottom drawer of the desk":
+                        # a phrase that locates a destination names no other one
+                        if not (named and child.lower_ in LOCATORS):
+                            stack.append(child)
         for noun in sorted(found, key=lambda t: t.i, reverse=True):
             place = self._resolve_mention(noun, "receptacle")
             if place is not None and noun.i in under:
@@ -494,6 +506,15 @@ class InstructionParser:
                 place = replace(place, type=UNDER_PLACES[place.type])
             if place is not None:
                 return place
+        return None
+
+    def _source_mention(self, doc) -> Mention | None:
+        """The last receptacle named after "from" in ``doc``: where "put it back" puts."""
+        for tok in reversed(doc):
+            if tok.dep_ == "pobj" and tok.head.lower_ == "from":
+                place = self._resolve_mention(tok, "receptacle")
+                if place is not None:
+                    return place
         return None
 
     def _ranked(self, action: str, obj: str, source: str | tuple[str, ...]) -> list[str]:
@@ -648,6 +669,11 @@ class InstructionParser:
         return 1
 
 
+def _says_back(verb) -> bool:
+    """ "put it back": a particle or adverb "back" on the verb."""
+    return any(c.lower_ == "back" and c.dep_ in ("prt", "advmod") for c in verb.children)
+
+
 def _predicated(tok, refs: set[int]) -> bool:
     """Whether a state word is said of a referent: the complement of a clause whose
     subject or object is one ("the bread should be warm/acomp", "keep the bottle cold/oprd",
@@ -661,8 +687,11 @@ def _predicated(tok, refs: set[int]) -> bool:
     stated = head.lemma_.lower() == "be" and head.dep_ == "ROOT" and head.tag_ in ("VBZ", "VBP")
     if stated and not any(c.dep_ in ("aux", "auxpass") for c in head.children):
         return False  # "the egg is cold": how it is, not how it should be
+    holders = [node, head]
+    if head.dep_ in ("xcomp", "ccomp") and head.head.i != head.i:  # "it needs to be cold"
+        holders.append(head.head)
     said_of = ("nsubj", "nsubjpass", "dobj")
-    return any(c.i in refs and c.dep_ in said_of for h in (node, head) for c in h.children)
+    return any(c.i in refs and c.dep_ in said_of for h in holders for c in h.children)
 
 
 def _needed(tok) -> bool:

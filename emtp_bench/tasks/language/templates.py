@@ -119,6 +119,9 @@ _PROCESS_I = (
     "Pick up {object} and {verb} it.",
     "{verb} {object} for me.",
     "Grab {object} and {verb} it.",
+    "Take {object} and {verb} it.",
+    "Go get {object} and {verb} it.",
+    "Locate {object}, then {verb} it.",
 )
 _PLACE_I = (
     "{verb} {object}.",
@@ -126,12 +129,16 @@ _PLACE_I = (
     "Pick up {object} and {verb} it.",
     "Go and {verb} {object}.",
     "Grab {object} and {verb} it.",
+    "Take {object} and {verb} it.",
+    "Locate {object}, then {verb} it.",
 )
 _ANY_II = (
     "{verb} {object} and {object2}.",
     "{verb} both {object} and {object2}.",
     "Find {object} and {object2} and {verb} them.",
     "{verb} {object} and {verb} {object2}.",
+    "Grab {object} and {object2} and {verb} them.",
+    "Pick up {object} and {object2}, then {verb} them.",
 )
 _PROCESS_III = (
     "{verb} {object} and {put_verb} {object} {prep} {put_receptacle}.",
@@ -139,6 +146,8 @@ _PROCESS_III = (
     "{verb} {object}, then {put_verb} {object} {prep} {put_receptacle}.",
     "Pick up {object}, {verb} {object} and {put_verb} {object} {prep} {put_receptacle}.",
     "Grab {object}, {verb} {object}, and {put_verb} {object} {prep} {put_receptacle}.",
+    "Take {object}, {verb} {object}, then {put_verb} {object} {prep} {put_receptacle}.",
+    "Find {object} and {verb} {object}; then {put_verb} {object} {prep} {put_receptacle}.",
 )
 
 _TIDY_IV = (

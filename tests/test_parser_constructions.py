@@ -1,0 +1,167 @@
+"""The parser on constructions people use beyond ALFRED's wording, one test per construction.
+
+The cases are the committed labelled set ``tests/data/instructions.tsv`` (instructions
+written for this project, not in ALFRED): state adjectives, phrasal verbs, compound nouns,
+coordination, pronouns and instructions of several sentences. Rows the parser is known to
+misread are strict expected failures, so a fix shows up as a failing test.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from emtp_bench.kb.store import KnowledgeBase
+from emtp_bench.tasks.language.lexicon import language_lexicon
+from emtp_bench.tasks.language.parser import InstructionParser
+from emtp_bench.tasks.language.vocab import STATE_SYNONYMS, VERB_SYNONYMS
+
+DATA = Path(__file__).parent / "data" / "instructions.tsv"
+
+#: rows misread today, with why
+KNOWN_MISREADS = {
+    "The tomato has to be chilled and then go on the counter.": "'go on' is no put verb",
+    "I need a clean cup on the dining table.": "a destination without a verb",
+    "Throw away the paper towel roll.": "the lexicon reads 'paper towel roll' as ToiletPaper",
+}
+
+
+def labelled_rows() -> list[tuple[str, str, tuple[str, ...], tuple[str, ...], str | None]]:
+    """(construction, text, actions, objects, destination) of every labelled instruction."""
+    rows = []
+    lines = [line for line in DATA.read_text().splitlines() if line and not line.startswith("#")]
+    for line in lines[1:]:
+        construction, text, actions, objects, destination = line.split("\t")
+        rows.append(
+            (
+                construction,
+                text,
+                tuple(actions.split()),
+                tuple(objects.split()),
+                None if destination == "-" else destination,
+            )
+        )
+    return rows
+
+
+ROWS = labelled_rows()
+
+
+@pytest.fixture(scope="module")
+def parser() -> InstructionParser:
+    return InstructionParser(KnowledgeBase.bundled())
+
+
+def reading(parser: InstructionParser, text: str):
+    parsed = parser.parse(text)
+    return parsed.canonical_actions(), parsed.objects, parsed.destination
+
+
+def cases(construction: str):
+    return [
+        pytest.param(
+            text,
+            (actions, objects, destination),
+            id=text[:40],
+            marks=[pytest.mark.xfail(strict=True, reason=KNOWN_MISREADS[text])]
+            if text in KNOWN_MISREADS
+            else [],
+        )
+        for kind, text, actions, objects, destination in ROWS
+        if kind == construction
+    ]
+
+
+def test_the_labelled_set_covers_every_construction():
+    kinds = {row[0] for row in ROWS}
+    assert kinds == {
+        "state_adjective",
+        "phrasal_verb",
+        "compound_noun",
+        "coordination",
+        "pronoun",
+        "sentences",
+    }
+    assert len(ROWS) == 50
+    assert set(KNOWN_MISREADS) <= {row[1] for row in ROWS}
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("state_adjective"))
+def test_state_adjectives(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("phrasal_verb"))
+def test_phrasal_verbs(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("compound_noun"))
+def test_compound_nouns(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("coordination"))
+def test_coordination(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("pronoun"))
+def test_pronouns(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("sentences"))
+def test_every_sentence_is_read(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+def test_a_state_of_how_things_are_is_no_request(parser):
+    assert reading(parser, "The egg is cold. Heat it.") == (("heat",), ("Egg",), None)
+    assert reading(parser, "The egg should be cold.") == (("cool",), ("Egg",), None)
+
+
+def test_scene_types_choose_among_the_types_a_word_names(parser):
+    text = "Put the watch on the table."
+    assert parser.parse(text).destination == "DiningTable"
+    bedroom = {"Watch", "SideTable", "Bed", "Dresser"}
+    assert parser.parse(text, scene_types=bedroom).destination == "SideTable"
+    tv = "Put the mug on the TV stand."
+    assert parser.parse(tv, scene_types={"Mug", "Dresser", "Sofa"}).destination == "Dresser"
+    # a word naming no present type keeps its reading without a scene
+    assert parser.parse(text, scene_types={"Watch", "Bed"}).destination == "DiningTable"
+
+
+def test_under_the_sink_is_the_cabinet_and_locators_name_no_destination(parser):
+    assert parser.parse("Put the plunger under the sink.").destination == "Cabinet"
+    assert parser.parse("Put the pen under the table.").destination is None
+    drawer = "Put two CDs in the bottom drawer of the desk at the foot of the bed."
+    assert parser.parse(drawer).destination == "Drawer"
+
+
+def test_put_back_returns_the_thing_where_it_came_from(parser):
+    parsed = parser.parse("Wash the cloth from the cabinet, put it back.")
+    assert parsed.canonical_actions() == ("clean", "put")
+    assert parsed.destination == "Cabinet"
+
+
+def test_a_knife_that_slices_is_no_object(parser):
+    parsed = parser.parse("Put a knife and a cold tomato slice on the counter.")
+    assert parsed.objects == ("Tomato",)
+    assert parser.parse("Put a knife and a fork in the drawer.").objects == ("Knife", "Fork")
+
+
+def test_synonyms_have_sources_and_the_mined_ones_are_in_the_lexicon():
+    kb = KnowledgeBase.bundled()
+    lexicon = language_lexicon(kb)
+    for table in (VERB_SYNONYMS, STATE_SYNONYMS):
+        for phrase, (action, source) in table.items():
+            assert source.split(":")[0] in ("alfred", "wordnet"), phrase
+            assert action in ("heat", "cool", "clean", "put", "throw")
+    for phrase, (action, source) in VERB_SYNONYMS.items():
+        assert lexicon.verb_action(phrase) is not None, phrase
+        if source.startswith("alfred"):
+            assert lexicon.action_count(action, phrase) > 0, phrase
+            counts = {a: lexicon.action_count(a, phrase) for a in ("heat", "cool", "clean", "put")}
+            assert max(counts, key=counts.get) == action, phrase
