@@ -619,7 +619,7 @@ class _Words:
         """The words before the clause of ``verb`` and the clause, without joiners."""
         pos = self._pos(verb.i)
         cut = pos
-        while cut > 0 and self.items[cut - 1][1].lower() in (",", "and", "then"):
+        while cut > 0 and self.items[cut - 1][1].lower() in (",", ";", "and", "then"):
             cut -= 1
         head = [w for _i, w in self.items[:cut]]
         tail = [w for _i, w in self.items[pos:] if w.lower() not in SEQUENCE_WORDS]

@@ -420,10 +420,23 @@ class InstructionParser:
             return False
         if tok.pos_ == "VERB":
             return True
+        if self._bare_process_verb(tok):
+            return True
         if tok.pos_ in ("ADJ", "NOUN", "PROPN", "ADV", "ADP") and tok.dep_ in VERBAL_DEPS:
             has_args = any(c.dep_ in ("dobj", "prt") for c in tok.children)
             return has_args and tok.lemma_.lower() in self.lexicon.verb_heads
         return False
+
+    def _bare_process_verb(self, tok) -> bool:
+        """A heat/cool/clean verb in a list of steps, tagged as a noun ("pick up the mug,
+        chill/NOUN, put it in the coffee maker"): after a comma or "and", no determiner."""
+        if tok.pos_ not in ("NOUN", "PROPN") or tok.i == 0:
+            return False
+        if self.lexicon.verb_action(tok.lower_) not in PROCESS:
+            return False
+        after_joiner = tok.doc[tok.i - 1].lower_ in (",", "and", "then", ";")
+        bare = not any(c.dep_ in ("det", "amod", "compound", "poss") for c in tok.children)
+        return after_joiner and bare and tok.dep_ in ("conj", "prep", "appos", "dep", "npadvmod")
 
     def verb_phrase_candidates(self, tok) -> list[str]:
         """Phrases to look up for a verb token, longest first ("throw away", "throw")."""
@@ -467,6 +480,10 @@ class InstructionParser:
             for c in verb.children
             if c.dep_ in ("prep", "dative") or (c.dep_ in ("prt", "advmod") and _is_dest(c))
         ]
+        for adverb in (
+            c for c in verb.children if c.dep_ in ("advmod", "prt") and c.lower_ in PARTICLE_ADVERBS
+        ):
+            stack.extend(c for c in adverb.children if c.dep_ == "prep")  # "put it back in"
         for obj in (c for c in verb.children if c.dep_ == "dobj"):
             stack.extend(c for c in obj.children if c.dep_ == "prep")
             before = _word_before(obj)

@@ -131,8 +131,12 @@ APPLIANCE_VERBS = frozenset(("microwave", "nuke", "refrigerate", "bake", "toast"
 TIDY_PHRASES = frozenset(("clean up",))
 
 #: Verbs that mean put only with a destination ("move the pen to the desk") or "away".
+#: "gather" is ALFRED's (22 uses in the bundled lexicon, all in put trajectories);
+#: "organize" and "arrange" are WordNet's (arrange.v.01 'put into a proper or systematic
+#: order'), "hang" as VERB_SYNONYMS says.
 CARRY_VERBS = frozenset(
-    "move bring carry take transfer return get leave drop relocate deliver".split()
+    """move bring carry take transfer return get leave drop relocate deliver gather organize
+    organise arrange""".split()
 )
 
 #: Put phrases for a put task with an implicit receptacle (Type I/II "put ... away").
