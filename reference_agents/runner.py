@@ -39,13 +39,13 @@ def _run_chunk(task: tuple[str, Sequence[str]]) -> list[tuple[str, str]]:
 
 
 def _chunks(episodes: SplitEpisodes, ids: Sequence[str], size: int = 6) -> list[list[str]]:
-    """Episodes grouped by world (scene and removed instances), at most ``size`` per chunk."""
+    """Episodes grouped by world (scene, removed instances and scattered moves), at most
+    ``size`` per chunk."""
     groups: dict[tuple, list[str]] = {}
     for episode_id in ids:
         info = episodes.split.episodes[episode_id]
-        groups.setdefault((info.scene_id, tuple(sorted(info.removed_objects))), []).append(
-            episode_id
-        )
+        key = (info.scene_id, tuple(sorted(info.removed_objects)), info.scattered)
+        groups.setdefault(key, []).append(episode_id)
     out = []
     for key in sorted(groups):
         members = groups[key]

@@ -1,9 +1,10 @@
 """Type IV ("tidy up") needs a team: the expert's plans spread its chains over the agents.
 
-The expert minimises the makespan, so an agent stays idle when a teammate can do two chains
-sooner than it can reach one; on small procedural rooms 60% of Type IV plans use all three
-agents (45-50% on the paper recipe, docs/tasks_and_episodes.md), against none for Types
-I-III.
+Its objects start out of place (scattered far from where they belong), so every chain is a
+carry. The expert minimises the makespan, then the total number of actions, so an agent
+stays idle when a teammate can do two chains within the longest chain's time; on these small
+procedural rooms 69% of Type IV plans use all three agents (docs/tasks_and_episodes.md),
+against none for Types I-III.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def test_tidy_up_expert_plans_use_every_agent(tidy_build):
     assert (rows["task_type"] == "IV").all() and len(rows) >= 10
     used = rows["allocation"].map(lambda per_agent: sum(len(a) > 0 for a in per_agent))
     assert (used >= 2).mean() >= 0.9, used.value_counts()
-    assert (used == 3).mean() >= 0.5, used.value_counts()
+    assert (used == 3).mean() >= 0.6, used.value_counts()
 
 
 def test_tidy_up_expert_replays_to_l_on_every_split(tidy_build, tmp_path):

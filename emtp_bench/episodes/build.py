@@ -26,6 +26,7 @@ from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
 from emtp_bench.records.task import TaskRow
 from emtp_bench.rng import make_rng
 from emtp_bench.scenes.model import Scene
+from emtp_bench.scenes.scatter import scattered_moves
 from emtp_bench.sim.episode import replay
 from emtp_bench.sim.rules import Rules
 from emtp_bench.sim.world import World
@@ -74,14 +75,15 @@ def episodes_for_scene(
     hard = scene.kind == "house"
     episodes: list[EpisodeRow] = []
     demos: list[DemonstrationRow] = []
-    worlds: dict[frozenset[str], World] = {}
+    worlds: dict[tuple, World] = {}
     dropped: Counter = Counter()
     for task in tasks:
         spec = spec_of_row(task)
         removed = frozenset(task.removed_objects)
-        world = worlds.get(removed)
+        scattered = scattered_moves(task.scattered)
+        world = worlds.get((removed, scattered))
         if world is None:
-            world = worlds[removed] = World(scene, rules, removed)
+            world = worlds[(removed, scattered)] = World(scene, rules, removed, scattered)
         chains = build_chains(world, spec)
         routes = Routes(world, chains)
         goal = spec.goal()
@@ -130,6 +132,7 @@ def episodes_for_scene(
                     task_type=task.task_type,
                     mask_level=task.mask_level,
                     removed_objects=list(task.removed_objects),
+                    scattered=list(task.scattered),
                     instruction=task.instruction,
                     n_agents=config.n_agents,
                     starts=[{"i": i, "j": j, "heading": h} for i, j, h in poses],

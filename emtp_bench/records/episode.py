@@ -26,6 +26,12 @@ CLAUSE_TYPE = pa.struct(
         ),
     ]
 )
+SCATTER_TYPE = pa.struct(
+    [
+        pa.field("object_id", pa.string(), nullable=False),
+        pa.field("receptacle_id", pa.string(), nullable=False),
+    ]
+)
 GOAL_TYPE = pa.struct(
     [
         doc_field("clauses", _list(CLAUSE_TYPE), "conditions that must all hold"),
@@ -63,6 +69,11 @@ class EpisodeRow:
         "start placement level: 0 strict (agents > 1 m apart and > 1 m from targets), "
         "1-4 relaxed for small rooms (docs/tasks_and_episodes.md, Episodes)",
         default=0,
+    )
+    scattered: list = col(
+        _list(SCATTER_TYPE),
+        "Type IV: instances put in or on another receptacle before step 0 (out of place)",
+        default=(),
     )
 
 

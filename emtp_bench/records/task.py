@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import pyarrow as pa
 
 from emtp_bench.records.declare import col, doc_field, record
-from emtp_bench.records.episode import GOAL_TYPE
+from emtp_bench.records.episode import GOAL_TYPE, SCATTER_TYPE
 
 TASK_TYPES = ("I", "II", "III", "IV")  # IV: "tidy up", beyond the paper
 
@@ -88,3 +88,8 @@ class TaskRow:
     lenient_goal: dict = col(GOAL_TYPE, "lenient goal conditions")
     subtasks: list = col(_list(SUBTASK_TYPE), "ground-truth decomposition: sub-task triples")
     edges: list = col(_list(_list(pa.int8())), "precedence edges (a, b): sub-task a before b")
+    scattered: list = col(
+        _list(SCATTER_TYPE),
+        "Type IV: instances put in or on another receptacle before step 0 (out of place)",
+        default=(),
+    )

@@ -43,6 +43,7 @@ from emtp_bench.records.episode import EpisodeRow
 from emtp_bench.records.release import AnswerRow, PublicEpisodeRow
 from emtp_bench.release.card import write_card
 from emtp_bench.scenes.model import Scene
+from emtp_bench.scenes.scatter import Move, scatter, scattered_moves
 from emtp_bench.scenes.store import read_scenes, write_scenes
 
 DEFAULT_WITHHELD = ("valid_unseen", "test_unseen")
@@ -171,7 +172,7 @@ def _write_public(
             EpisodeRow(**r)
             for r in read_table(dataset / split / "episodes.parquet", EpisodeRow).to_pylist()
         ]
-        worlds = {json.dumps([e.scene_id, sorted(e.removed_objects)]): e for e in episodes}
+        worlds = {json.dumps(_world_key(e)): e for e in episodes}
         world_ids = {
             _world_key(worlds[text]): f"{split}-scene-{n:04d}"
             for n, text in enumerate(_order(secret, sorted(worlds)), start=1)
@@ -182,8 +183,9 @@ def _write_public(
             for n, base in enumerate(_order(secret, base_ids), start=1)
         }
         public_assignment.update({room: split for room in rooms.values()})
-        for (scene_id, removed), new_id in sorted(world_ids.items(), key=lambda kv: kv[1]):
-            variant = variant_scene(scenes[scene_id], frozenset(removed), new_id, rooms)
+        for (scene_id, removed, moves), new_id in sorted(world_ids.items(), key=lambda kv: kv[1]):
+            scattered = scatter(scenes[scene_id], moves)
+            variant = variant_scene(scattered, frozenset(removed), new_id, rooms)
             public_scenes.append(variant)
             public_assignment[new_id] = split
         limit = max((e.max_steps for e in episodes), default=0)
@@ -234,9 +236,14 @@ def _write_public(
     return report, key_rows
 
 
-def _world_key(episode: EpisodeRow) -> tuple[str, tuple[str, ...]]:
-    """The world an episode runs in: its scene and the instances its mask removed."""
-    return episode.scene_id, tuple(sorted(episode.removed_objects))
+def _world_key(episode: EpisodeRow) -> tuple[str, tuple[str, ...], tuple[Move, ...]]:
+    """The world an episode runs in: its scene, the instances its mask removed and the
+    moves that scattered its objects (Type IV)."""
+    return (
+        episode.scene_id,
+        tuple(sorted(episode.removed_objects)),
+        scattered_moves(episode.scattered),
+    )
 
 
 def _finish(dataset: Path, root: Path, report: ReleaseReport) -> None:

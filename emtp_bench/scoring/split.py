@@ -18,6 +18,7 @@ from emtp_bench.io.manifest import MANIFEST_NAME, sha256_file
 from emtp_bench.io.parquet import read_table
 from emtp_bench.records.episode import EpisodeRow
 from emtp_bench.records.release import PublicEpisodeRow
+from emtp_bench.scenes.scatter import Move, scattered_moves
 from emtp_bench.scenes.store import read_scenes
 from emtp_bench.scoring.answers import AnswerKey, is_public_split
 from emtp_bench.sim.episode import EpisodeSpec
@@ -43,6 +44,7 @@ class EpisodeInfo:
     expert_steps: int | None
     source_episode_id: str | None = None  # the full build's id (public split with its key)
     public_max_steps: int | None = None  # a public split's step limit (hides L, see below)
+    scattered: tuple[Move, ...] = ()  # Type IV: moves applied before step 0
 
     @property
     def submission_max_steps(self) -> int:
@@ -99,6 +101,7 @@ class SplitData:
                 task_type=row["task_type"],
                 mask_level=int(row["mask_level"]),
                 removed_objects=frozenset(row["removed_objects"]),
+                scattered=scattered_moves(row.get("scattered", ())),
                 n_agents=int(row["n_agents"]),
                 starts=tuple((p["i"], p["j"], p["heading"]) for p in row["starts"]),
                 goal=Goal.from_dict(row["goal"], where),
@@ -147,14 +150,20 @@ class SplitData:
         return {s.scene_id: s for s in read_scenes(self.scenes_path, self._scene_ids)}
 
     @functools.lru_cache(maxsize=256)  # noqa: B019 - one SplitData per scoring run
-    def world(self, scene_id: str, removed: frozenset[str] = frozenset()) -> World:
-        """The compiled world of a scene without the ``removed`` instances."""
+    def world(
+        self,
+        scene_id: str,
+        removed: frozenset[str] = frozenset(),
+        scattered: tuple[Move, ...] = (),
+    ) -> World:
+        """The compiled world of a scene with the ``scattered`` moves applied and without
+        the ``removed`` instances."""
         if scene_id not in self._scenes:
             raise UnknownNameError(f"scene in {self.scenes_path}", scene_id, self._scenes)
-        return World(self._scenes[scene_id], self.rules, removed)
+        return World(self._scenes[scene_id], self.rules, removed, scattered)
 
     def world_of(self, info: EpisodeInfo) -> World:
-        return self.world(info.scene_id, info.removed_objects)
+        return self.world(info.scene_id, info.removed_objects, info.scattered)
 
     def spec(self, episode_id: str) -> EpisodeSpec:
         info = self.episodes.get(episode_id)

@@ -11,6 +11,7 @@ import numpy as np
 from emtp_bench.errors import EmtpError
 from emtp_bench.nav.grid import HEADINGS_DEG
 from emtp_bench.scenes.model import Scene
+from emtp_bench.scenes.scatter import Move, scatter
 from emtp_bench.sim.rules import Rules
 from emtp_bench.sim.state import FLOOR, HELD, AgentState, WorldState
 
@@ -115,11 +116,19 @@ class World:
     Object ``k`` is ``scene.objects[k]``. ``poses[k]`` is the frozenset of navigation state
     ids (``cell_index * 4 + heading / 90``) from which ``k`` can be acted on where it
     stands at the start; an object that has been moved takes the poses of what it lies on.
-    ``removed`` instances (a masked episode's) are not part of the world.
+    ``scattered`` moves (a Type IV task's, :mod:`emtp_bench.scenes.scatter`) are applied
+    first; ``removed`` instances (a masked episode's) are then not part of the world.
     """
 
-    def __init__(self, scene: Scene, rules: Rules, removed: frozenset[str] = frozenset()):
+    def __init__(
+        self,
+        scene: Scene,
+        rules: Rules,
+        removed: frozenset[str] = frozenset(),
+        scattered: tuple[Move, ...] = (),
+    ):
         grid = scene.nav_grid  # shared with the unmasked scene (removal keeps the cells)
+        scene = scatter(scene, scattered)
         if removed:
             scene = scene.replace(
                 objects=tuple(o for o in scene.objects if o.object_id not in removed)

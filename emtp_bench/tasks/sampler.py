@@ -37,7 +37,8 @@ from emtp_bench.records.task import TaskRow
 from emtp_bench.rng import make_rng
 from emtp_bench.scenes.fixtures import BASIN_OF, fixture_of, fixture_types
 from emtp_bench.scenes.model import Scene
-from emtp_bench.tasks import answers
+from emtp_bench.scenes.scatter import Move, scatter
+from emtp_bench.tasks import answers, tidy
 from emtp_bench.tasks.answers import Candidate
 from emtp_bench.tasks.masking import removed_instances
 from emtp_bench.tasks.spec import PROCESS_ACTIONS, TIDY_OBJECTS, TaskSpec
@@ -70,6 +71,7 @@ class BaseTask:
     present: tuple[Candidate, ...]
     put_receptacle: str | None = None
     object_present: tuple[tuple[Candidate, ...], ...] = ()  # Type IV: each object's slot
+    scattered: tuple[Move, ...] = ()  # Type IV: (instance, receptacle) moves before step 0
 
     @property
     def groups(self) -> list[tuple[str, ...]]:
@@ -176,11 +178,20 @@ def base_candidates(
                     triples.append((single, tuple(options), tuple(weights)))
             out[("III", action)] = triples
         if action == "put":
-            out[("IV", "put")] = [
-                single
-                for single in singles
-                if not _lies_on(scene, frozenset(), single.objects, _accepted_types(scene, single))
-            ]
+            placeable = set(
+                zip(
+                    kb.tables["placement"]["receptacle"],
+                    kb.tables["placement"]["object"],
+                    strict=True,
+                )
+            )
+            tidy_pool = []
+            for single in singles:
+                accepted = _accepted_types(scene, single)
+                options = tidy.destinations(scene, single.objects[0], accepted, placeable)
+                if options is not None:
+                    tidy_pool.append((single, options))
+            out[("IV", "put")] = tidy_pool
     return out
 
 
@@ -190,52 +201,46 @@ def _accepted_types(scene: Scene, base: BaseTask) -> set[str]:
     return set(types)
 
 
-TIDY_SPREAD = (2.0, 1.0, 0.0)  # metres between the objects of a Type IV task, tried in order
-
-
-def _gap(scene: Scene, a: str, b: str) -> float:
-    """Least horizontal distance (m) between an instance of type ``a`` and one of ``b``."""
-    pa = [(o.x, o.z) for o in scene.objects if o.type == a]
-    pb = [(o.x, o.z) for o in scene.objects if o.type == b]
-    return min(math.hypot(x1 - x2, z1 - z2) for x1, z1 in pa for x2, z2 in pb)
-
-
-def _tidy_bases(rng, scene: Scene, pool: list[BaseTask], quota: int) -> list[BaseTask]:
-    """Type IV base tasks: as many objects as ``pool`` offers, 3 to 5, drawn without reuse,
-    spread out so that the chains need a team: each object drawn lies at least ``TIDY_SPREAD[0]``
-    from the objects already drawn (then the next spread in the list if too few do)."""
+def _tidy_bases(rng, pool: list, quota: int) -> list[BaseTask]:
+    """Type IV base tasks: as many objects as ``pool`` ((base, destinations) pairs) offers,
+    3 to 5, drawn without reuse, each scattered onto destinations at least
+    ``tidy.TIDY_SPREAD[0]`` from the others' (then the next spread if too few fit)."""
     low, high = TIDY_OBJECTS
     pool = list(pool)
     chosen = []
     while quota > 0 and len(pool) >= low:
         k = min(high, len(pool))  # as many chains as the scene offers: the team needs them
-        members: list[BaseTask] = []
-        for spread in TIDY_SPREAD:
-            members = [pool[int(rng.integers(len(pool)))]]
-            order = [int(i) for i in rng.permutation(len(pool))]
-            for i in order:
+        members: list = []
+        moves: list[tuple[str, object]] = []
+        for spread in tidy.TIDY_SPREAD:
+            members, moves, taken = [], [], []
+            for i in (int(i) for i in rng.permutation(len(pool))):
                 if len(members) == k:
                     break
-                b = pool[i]
-                if b in members:
+                placed = tidy.place(rng, pool[i][1], taken, spread)
+                if placed is None:
                     continue
-                if all(_gap(scene, b.objects[0], m.objects[0]) >= spread for m in members):
-                    members.append(b)
+                members.append(pool[i])
+                moves += placed
+                taken += [(r.x, r.z) for _, r in placed]
             if len(members) >= low:
                 break
-        members.sort(key=lambda b: b.objects[0])
+        if len(members) < low:
+            break
+        bases = sorted((b for b, _ in members), key=lambda b: b.objects[0])
         chosen.append(
             BaseTask(
                 "IV",
                 "put",
-                tuple(b.objects[0] for b in members),
+                tuple(b.objects[0] for b in bases),
                 (),
                 (),
                 None,
-                tuple(b.present for b in members),
+                tuple(b.present for b in bases),
+                tuple(sorted((o, r.object_id) for o, r in moves)),
             )
         )
-        pool = [b for b in pool if b not in members]
+        pool = [item for item in pool if item not in members]
         quota -= 1
     return chosen
 
@@ -298,11 +303,11 @@ def select_base_tasks(
                     quota -= 1
                     wanted -= 1
             pools = {a: [item for item in pool if item is not None] for a, pool in pools.items()}
-    tidy = candidates.get(("IV", "put"), [])
-    ambiguous = [b for b in tidy if _acceptable_count(b) > 1]
+    tidy_pool = candidates.get(("IV", "put"), [])
+    ambiguous = [item for item in tidy_pool if _acceptable_count(item[0]) > 1]
     low = TIDY_OBJECTS[0]
-    pool = ambiguous if len(ambiguous) >= low and config.ambiguous_share > 0 else tidy
-    chosen += _tidy_bases(rng, scene, pool, config.per_type.get("IV", 0))
+    pool = ambiguous if len(ambiguous) >= low and config.ambiguous_share > 0 else tidy_pool
+    chosen += _tidy_bases(rng, pool, config.per_type.get("IV", 0))
     return chosen
 
 
@@ -380,7 +385,8 @@ def tidy_variants(
     """Every solvable mask level of a Type IV task. The accepted types of all its objects are
     ranked by (best grade for any object, number of objects accepting them); level k masks
     the first k tie groups of that ranking. Every object must keep an acceptable type and
-    lie on none of them."""
+    lie on none of them. Masking applies to the scene with the objects scattered."""
+    scene = scatter(scene, base.scattered)
     out = []
     best: dict[str, tuple[float, int]] = {}
     for present in base.object_present:
@@ -549,6 +555,7 @@ def task_rows(
                 mask_level=variant.level,
                 masked_types=list(variant.masked),
                 removed_objects=sorted(variant.removed),
+                scattered=[{"object_id": o, "receptacle_id": r} for o, r in base.scattered],
                 ranking=list(base.ranking),
                 lenient_receptacles=[list(r) for r in spec.lenient_receptacles],
                 present_ranking=[c.receptacle for c in present],
