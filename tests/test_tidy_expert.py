@@ -58,3 +58,37 @@ def test_tidy_up_expert_replays_to_l_on_every_split(tidy_build, tmp_path):
         assert result.exit_code == 0, result.output
         overall = score(tidy_build / split, sub).scores["overall"]
         assert overall["SR"] == 1.0 and overall["SPL"] == 1.0
+
+
+def test_tidy_up_objects_start_out_of_place(tidy_build):
+    """Every instance of each object type is moved onto furniture that is not accepted for
+    it, at least the last carry distance from every accepted instance, and the compiled
+    world gives it the receptacle's poses and position."""
+    import math
+
+    from emtp_bench.scoring.split import SplitData
+    from emtp_bench.tasks.tidy import TIDY_CARRY
+
+    split = SplitData(tidy_build / "test_unseen")
+    assert split.episodes
+    for info in split.episodes.values():
+        scene = split._scenes[info.scene_id]
+        by_id = {o.object_id: o for o in scene.objects}
+        world = split.world_of(info)
+        clauses = {c.object_type: set(c.receptacle_types) for c in info.goal.clauses}
+        moved = dict(info.scattered)
+        assert moved, info.episode_id
+        for obj_type in clauses:
+            instances = [o for o in scene.objects if o.type == obj_type]
+            assert {o.object_id for o in instances} <= set(moved), (info.episode_id, obj_type)
+        for object_id, receptacle_id in info.scattered:
+            obj, rec = by_id[object_id], by_id[receptacle_id]
+            accepted = clauses[obj.type]
+            assert rec.type not in accepted and rec.receptacle and rec.parent is None
+            far = min(
+                math.hypot(rec.x - o.x, rec.z - o.z) for o in scene.objects if o.type in accepted
+            )
+            assert far >= TIDY_CARRY[-1]
+            k = world.object_index[object_id]
+            assert world.poses[k] == world.poses[world.object_index[receptacle_id]]
+            assert world.scene.objects[k].parent == receptacle_id

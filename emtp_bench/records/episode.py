@@ -28,8 +28,8 @@ CLAUSE_TYPE = pa.struct(
 )
 SCATTER_TYPE = pa.struct(
     [
-        pa.field("object_id", pa.string(), nullable=False),
-        pa.field("receptacle_id", pa.string(), nullable=False),
+        doc_field("object_id", pa.string(), "instance moved before step 0"),
+        doc_field("receptacle_id", pa.string(), "receptacle it starts in or on"),
     ]
 )
 GOAL_TYPE = pa.struct(
