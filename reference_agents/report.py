@@ -39,9 +39,13 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def load_scores(split_dir: Path, runs: Path) -> dict[str, dict[str, Any]]:
-    """Agent name -> scores (as in scores.json) for every submission in ``runs``."""
+def load_scores(
+    split_dir: Path, runs: Path, answers: Path | None = None
+) -> dict[str, dict[str, Any]]:
+    """Agent name -> scores (as in scores.json) for every submission in ``runs``; a public
+    split of a release is scored against its answer key ``answers``."""
     out = {}
+    answers_sha = _sha256(Path(answers)) if answers is not None else None
     for submission in sorted(Path(runs).glob("*.jsonl")):
         name = submission.stem
         cache = submission.with_suffix(".scores")
@@ -52,11 +56,12 @@ def load_scores(split_dir: Path, runs: Path) -> dict[str, dict[str, Any]]:
             if (
                 provenance.get("submission_sha256") == _sha256(submission)
                 and provenance.get("split_manifest_sha256") == split_manifest_sha256(split_dir)
+                and provenance.get("answers_sha256") == answers_sha
                 and "graded_SR" in scores.get("overall", {})
             ):
                 out[name] = scores
                 continue
-        out[name] = score(split_dir, submission, cache).scores
+        out[name] = score(split_dir, submission, cache, answers=answers).scores
     return out
 
 
@@ -150,9 +155,9 @@ def overall_table(scores: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render(split_dir: Path, runs: Path) -> str:
-    """The whole Markdown report."""
-    scores = load_scores(Path(split_dir), Path(runs))
+def render(split_dir: Path, runs: Path, answers: Path | None = None) -> str:
+    """The whole Markdown report (``answers``: the answer key of a public split)."""
+    scores = load_scores(Path(split_dir), Path(runs), answers)
     if not scores:
         return f"No submissions (*.jsonl) in {runs}.\n"
     parts = [

@@ -309,3 +309,17 @@ def test_load_reads_a_public_split(released):
     frame = emtp_bench.load(public, "test_unseen", "episodes")
     assert set(frame.columns) == PUBLIC_COLUMNS
     assert len(emtp_bench.load(public, "train", "tasks")) > 0
+
+
+def test_report_scores_public_runs_against_the_key(dataset, released, tmp_path):
+    from reference_agents.report import load_scores
+
+    public, answers = released
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    expert = tmp_path / "expert.jsonl"
+    assert invoke("expert", "--split", dataset / "test_unseen", "--out", expert).exit_code == 0
+    public_submission(expert, answers, runs / "expert.jsonl")
+    scores = load_scores(public / "test_unseen", runs, answers)
+    assert scores["expert"]["overall"]["SR"] == 1.0
+    assert load_scores(public / "test_unseen", runs, answers) == scores  # cached
