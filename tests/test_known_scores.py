@@ -24,6 +24,11 @@ add a line here with the new values and why.
    dresser or in a pan or toaster change; none of the tiny or default recipe's tasks does,
    and the random submission never reads instructions: constants unchanged,
    (0.15, 0.019414, 0.25, 4556).
+7. Exact geometry (docs/scenes.md, "Geometry"): sight lines by an exact grid traversal
+   instead of samples every 0.05 m, and every heading a pose on an instance's own cell.
+   Interaction poses and observations change (the tiny build's towel and toilet-paper
+   holders gain own-cell headings), so the random agents' action masks and pickups do:
+   (0.15, 0.019414, 0.25, 4556) -> (0.2, 0.020993, 0.3, 4534).
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ from emtp_bench.scoring.split import SplitData
 
 RANDOM_SEED = 0
 # (SR, SPL, lenient SR, total agent actions) of the random submission on tiny/test_unseen
-RANDOM_SCORES = (0.15, 0.019414, 0.25, 4556)
+RANDOM_SCORES = (0.2, 0.020993, 0.3, 4534)
 
 
 def random_submission(split: SplitData, path, seed: int) -> None:
