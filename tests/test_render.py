@@ -13,6 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.image import imread
+from matplotlib.patches import FancyArrow
 from scene_builders import instance as _obj
 from scene_builders import rooms_scene as _scene
 
@@ -20,9 +21,14 @@ from emtp_bench.alfred.policy import BadInputPolicy
 from emtp_bench.cli.common import EmtpGroup
 from emtp_bench.cli.render import render_group
 from emtp_bench.errors import UnknownNameError
-from emtp_bench.render import render_scene, room_colours, scene_key
+from emtp_bench.render import draw_scene, render_scene, room_colours, scene_key
+from emtp_bench.render.agents import lane_offsets
+from emtp_bench.render.inventory import inventory, key_entries
 from emtp_bench.render.labels import Label, place_labels
+from emtp_bench.render.layout import MAX_FIGURE_WIDTH, key_blocks, wrap
+from emtp_bench.render.save import PictureFormatError
 from emtp_bench.render.style import WALL_COLOUR, agent_colour
+from emtp_bench.render.trace import Interaction
 from emtp_bench.scenes.model import Door, Pose, Scene
 from emtp_bench.scenes.store import write_scenes
 
@@ -247,3 +253,156 @@ def test_floor_plan_render(alfred_root: Path, tmp_path: Path) -> None:
     assert out.stat().st_size > 100_000
     assert _count(pixels, nav) > 5000 and _count(pixels, furniture) > 5000
     assert _count(pixels, WALL_COLOUR) > 5000
+
+
+# ------------------------------------------------------------------ formats, lanes, markers
+@pytest.mark.parametrize(
+    "name, magic",
+    [
+        ("x.png", b"\x89PNG"),
+        ("x.PNG", b"\x89PNG"),
+        ("x.svg", b"<?xml"),
+        ("x.pdf", b"%PDF"),
+        ("x.jpg", b"\xff\xd8\xff"),
+        ("x.jpeg", b"\xff\xd8\xff"),
+    ],
+)
+def test_the_extension_sets_the_picture_format(tmp_path: Path, name: str, magic: bytes) -> None:
+    out = render_scene(two_room_house(), tmp_path / name, dpi=40)
+    assert out.read_bytes().startswith(magic)
+    again = render_scene(two_room_house(), tmp_path / f"again{out.suffix}", dpi=40)
+    assert again.read_bytes() == out.read_bytes()  # no dates or random ids inside
+
+
+@pytest.mark.parametrize("name", ["x.bmp", "x.gif", "x"])
+def test_unsupported_picture_formats_are_one_clear_error(tmp_path: Path, name: str) -> None:
+    with pytest.raises(PictureFormatError, match="use one of .jpeg, .jpg, .pdf, .png, .svg"):
+        render_scene(two_room_house(), tmp_path / name)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_paths_sharing_cells_are_drawn_side_by_side() -> None:
+    a = np.array([(3, 3), (4, 3), (5, 3), (5, 4)])
+    b = np.array([(6, 3), (5, 3), (4, 3), (4, 2)])
+    c = np.array([(9, 9), (9, 8)])
+    oa, ob, oc = lane_offsets([a, b, c], lane=0.1)
+    assert np.allclose(oc, 0) and np.allclose(oa[[0, 3]], 0) and np.allclose(ob[[0, 3]], 0)
+    shared_a, shared_b = oa[1:3], ob[1:3]  # cells (4, 3) and (5, 3), used by both
+    assert np.allclose(shared_a, -shared_b)
+    assert np.allclose(np.linalg.norm(shared_a - shared_b, axis=1), 0.1)
+    # the offset is across both axes, so horizontal and vertical stretches separate
+    assert np.all(np.abs(shared_a[:, 0]) > 0) and np.all(np.abs(shared_a[:, 1]) > 0)
+
+
+def _marker_lines(ax, marker: str) -> list:
+    return [line for line in ax.lines if line.get_marker() == marker]
+
+
+def _interaction(step, agent, kind, i, j, heading, obj):
+    action = {"pick": "PickupObject", "put": "PutObject", "process": "HeatObject"}[kind]
+    return Interaction(step, agent, kind, action, obj.object_id, i, j, heading, obj.x, obj.z)
+
+
+def test_interactions_ends_and_short_paths_are_drawn_and_in_the_legend() -> None:
+    scene = two_room_house()
+    bread, counter, microwave = (
+        next(o for o in scene.objects if o.type == t) for t in ("Bread", "CounterTop", "Microwave")
+    )
+    events = [
+        _interaction(3, 0, "pick", 3, 8, 270, bread),
+        _interaction(9, 0, "process", 3, 4, 270, microwave),
+        _interaction(12, 1, "put", 4, 8, 270, counter),
+    ]
+    drawn = draw_scene(
+        scene,
+        agents=[(3, 3, 90), (15, 6, 270)],
+        paths=[[(3, 3), (4, 3)], [(15, 6)]],  # a path of two cells and one of one cell
+        interactions=events,
+        dpi=60,
+    )
+    ax = drawn.ax
+    ends = _marker_lines(ax, "X")
+    assert [tuple(np.round(e.get_xydata()[0], 3)) for e in ends] == [(1.0, 0.75), (3.75, 1.5)]
+    arrows = [p for p in ax.patches if isinstance(p, FancyArrow)]
+    assert len(arrows) == 2 and min(e.get_zorder() for e in ends) > max(
+        a.get_zorder() for a in arrows
+    )
+    two_cells = [
+        line for line in ax.lines if len(line.get_xydata()) == 2 and line.get_marker() == "None"
+    ]
+    assert any(line.get_color() == agent_colour(0) for line in two_cells)
+    for marker, colour in (("^", agent_colour(0)), ("D", agent_colour(0)), ("v", agent_colour(1))):
+        (line,) = _marker_lines(ax, marker)
+        assert line.get_markerfacecolor() == colour
+    assert {t.get_text() for t in ax.texts} >= {"3", "9", "12", "A0", "A1"}
+    labels = [t.get_text() for t in drawn.fig.legends[0].get_texts()]
+    for wanted in (
+        "A0 path",
+        "A1 path",
+        "start, facing its heading",
+        "end of path",
+        "pick up (number: step)",
+        "put (number: step)",
+        "heat / cool / clean (number: step)",
+    ):
+        assert wanted in labels, wanted
+
+
+def test_a_short_path_shows_its_end_beside_the_start(tmp_path: Path) -> None:
+    scene = two_room_house()
+    start = render_scene(scene, tmp_path / "a.png", agents=[(3, 3, 90)], dpi=80)
+    moved = render_scene(
+        scene, tmp_path / "b.png", agents=[(3, 3, 90)], paths=[[(3, 3), (4, 3)]], dpi=80
+    )
+    extra = _count(_pixels(moved), agent_colour(0)) - _count(_pixels(start), agent_colour(0))
+    assert extra > 40  # the line and the end marker, not hidden under the arrow
+
+
+def wide_house(n_per_room: int = 40) -> Scene:
+    """Two 8 x 5 m rooms side by side, each with a row of many receptacles."""
+    objects = []
+    for room, i0 in ((0, 0), (1, 33)):
+        for k in range(n_per_room):
+            x, z = (i0 + 1 + (k % 30)) * 0.25, (1 + 4 * (k // 30)) * 0.25
+            kind = ("Cabinet", "Drawer", "Shelf", "SideTable")[k % 4]
+            holder = _obj(kind, x, z, receptacle=True, room=room)
+            objects += [
+                holder,
+                _obj("Book", x + 0.01, z + 0.01, pickupable=True, parent=holder, room=room),
+            ]
+    return _scene(
+        "wide_house",
+        "house",
+        {0: (range(0, 32), range(0, 20)), 1: (range(33, 65), range(0, 20))},
+        set(),
+        objects,
+        doors=(Door(32, 10, 0, 1),),
+        room_kinds={0: "kitchen", 1: "living_room"},
+    )
+
+
+def test_houses_number_and_key_room_by_room_at_a_readable_width(tmp_path: Path) -> None:
+    scene = wide_house()
+    rows = scene_key(scene)
+    numbers = [int(n) for n, _ in rows if n.isdigit()]
+    assert numbers == list(range(1, 81))
+    rooms = [
+        next(o.room for o in scene.objects if o.object_id == m.object_id)
+        for g in inventory(scene).groups
+        for m in g.members[:1]
+    ]
+    assert rooms == sorted(rooms) and rooms[0] == 0 and rooms[-1] == 1
+    found = inventory(scene)
+    entries = key_entries(found, set())
+    blocks = key_blocks(
+        entries, wrap(entries, 4.1), {0: "room 0: kitchen", 1: "room 1: living_room"}
+    )
+    headings = [b.heading for b in blocks if b.heading]
+    assert headings == ["room 0: kitchen", "room 1: living_room"]
+    dpi = 60
+    out = render_scene(scene, tmp_path / "wide.png", dpi=dpi)
+    height, width = imread(out).shape[:2]
+    assert width <= MAX_FIGURE_WIDTH * dpi + 1, width
+    drawn = draw_scene(scene, dpi=dpi)
+    texts = {t.get_text() for t in drawn.fig.texts}
+    assert {"room 0: kitchen", "room 1: living_room"} <= texts

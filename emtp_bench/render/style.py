@@ -163,3 +163,11 @@ def room_colour(position: int) -> tuple[tuple[float, float, float], tuple[float,
     nav = to_rgb(ROOM_PALETTE[position % len(ROOM_PALETTE)])
     furniture = tuple(c * FURNITURE_SHADE for c in nav)
     return nav, furniture  # type: ignore[return-value]
+
+
+#: interaction kind -> (marker shape, legend text)
+INTERACTION_MARKERS: dict[str, tuple[str, str]] = {
+    "pick": ("^", "pick up"),
+    "put": ("v", "put"),
+    "process": ("D", "heat / cool / clean"),
+}
