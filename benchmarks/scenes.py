@@ -1,5 +1,5 @@
-"""Scene pipeline speed: import of the 120 floor plans with geometry, procedural generation,
-distance fields.
+"""Scene pipeline speed: import of the 120 floor plans with geometry, exact visibility at
+4 m, procedural generation, distance fields (wall time, CPU seconds, peak memory).
 
 Usage: python benchmarks/scenes.py --alfred ../shared/alfred [--procedural 200]
 """
@@ -7,6 +7,7 @@ Usage: python benchmarks/scenes.py --alfred ../shared/alfred [--procedural 200]
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 
 import numpy as np
@@ -14,6 +15,7 @@ import numpy as np
 from emtp_bench.alfred.policy import BadInputPolicy
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.nav import distance_field
+from emtp_bench.scenes.geometry import visibility_matrix
 from emtp_bench.scenes.procedural import generate_scenes
 from emtp_bench.scenes.thor import import_floor_plans
 
@@ -24,10 +26,18 @@ def main() -> None:
     parser.add_argument("--procedural", type=int, default=200)
     args = parser.parse_args()
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     scenes, _coverage = import_floor_plans(args.alfred, BadInputPolicy("error"))
-    wall = time.perf_counter() - start
-    print(f"import: {len(scenes)} floor plans with geometry in {wall:.1f} s")
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    print(f"import: {len(scenes)} floor plans with geometry in {wall:.1f} s ({cpu:.1f} s CPU)")
+
+    start, cpu = time.perf_counter(), time.process_time()
+    seen = sum(int(visibility_matrix(s).sum()) for s in scenes)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    print(
+        f"visibility: {len(scenes)} floor plans at 4 m in {wall:.1f} s ({cpu:.1f} s CPU), "
+        f"{seen:,} (state, instance) pairs seen"
+    )
 
     kb = KnowledgeBase.bundled()
     start = time.perf_counter()
@@ -46,6 +56,8 @@ def main() -> None:
     wall = time.perf_counter() - start
     cells = np.mean([g.n_cells for g in grids])
     print(f"distance fields: {n / wall:,.0f}/s (AI2-THOR floor plans, mean {cells:.0f} cells)")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak memory: {peak:.0f} MiB")
 
 
 if __name__ == "__main__":
