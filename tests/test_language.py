@@ -12,6 +12,7 @@ from emtp_bench.tasks.language.diversity import diversity, words_of
 from emtp_bench.tasks.language.evaluate import kb_specs
 from emtp_bench.tasks.language.lexicon import language_lexicon
 from emtp_bench.tasks.language.paraphrase import (
+    PATTERNS,
     Paraphraser,
     expected_parse,
     paraphrase,
@@ -190,7 +191,7 @@ def test_paraphrases_are_deterministic_and_faithful(paraphraser, parser):
 def test_patterns_cover_the_sentence_kinds(paraphraser):
     result = paraphraser.paraphrase(BREAD_III, n=30, seed=0)
     patterns = {p.pattern.split("+")[0] for p in result}
-    assert patterns == {"imperative", "polite", "need", "question", "state", "first_then"}
+    assert patterns == set(PATTERNS["III"])
     assert any(p.pattern.endswith("+pronoun") and " it " in p.text for p in result)
     for p in result:
         lower = p.text.lower()
@@ -200,6 +201,8 @@ def test_patterns_cover_the_sentence_kinds(paraphraser):
             assert p.text.endswith("?"), p.text
         if p.pattern.startswith("state"):
             assert any(w in lower for w in ("warm", "hot")), p.text
+        if p.pattern.startswith("situation"):  # how the bread is, then the request
+            assert "cold" in lower and " it " in p.text, p.text
         if p.pattern.startswith("polite"):
             polite = ("please", "would you", "could you", "can you", "i'd like you", "chance")
             assert any(w in lower for w in polite), p.text

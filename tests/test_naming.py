@@ -275,3 +275,28 @@ def test_every_template_instruction_of_a_build_names_one_type_of_its_scene(build
     ]
     faults = _faults(items, kb)
     assert not faults, "\n".join(f"{i}: {t} {p}" for i, t, p in faults)
+
+
+def test_every_paraphrase_of_a_build_parses_back_to_its_task(build_rows):
+    """Each paraphrase the build's paraphraser gives a task of the tiny build reads back as
+    that task, parsed alone and parsed with its scene's types (a grounded reading must not
+    change what a faithful instruction says)."""
+    rows, types, kb = build_rows
+    engine = BuildParaphraser(kb, 3)
+    seed = load_recipe(TINY).seed
+    items = []
+    for _scene, group in rows.groupby("scene_id", sort=False):
+        specs = [_spec(r) for r in group.itertuples()]
+        scene_types = [types[k] for k in group.index]
+        for spec, st, texts in zip(
+            specs, scene_types, engine(specs, seed, scene_types), strict=True
+        ):
+            items.extend((spec, st, text) for text in texts)
+    parser = InstructionParser(kb)
+    texts = [text for _spec, _types, text in items]
+    alone = parser.parse_many(texts)
+    grounded = parser.parse_many(texts, scene_types=[st for _spec, st, _text in items])
+    assert len(items) == 3 * len(rows) > 0
+    for (spec, _types, text), a, g in zip(items, alone, grounded, strict=True):
+        assert roundtrip_reason(spec, a) is None, (text, a)
+        assert roundtrip_reason(spec, g) is None, (text, g)

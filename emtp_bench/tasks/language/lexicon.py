@@ -25,6 +25,8 @@ from emtp_bench.tasks.language.vocab import (
     ACTION_VERBS,
     ALTERNATE_NAMES,
     APPLIANCE_VERBS,
+    ATTESTED_MIN_COUNT,
+    ATTESTED_NAMES,
     CLASS_WORDS,
     NOT_A_NAME,
     PIECE_WORDS,
@@ -247,6 +249,11 @@ class LanguageLexicon:
             if fixture_of(self.resolve_noun(phrase, role) or "") != fixture_of(object_type):
                 continue
             words[phrase] = Word(phrase, count, "lexicon")
+        for phrase in ATTESTED_NAMES.get(object_type, ()):
+            count = self._lex_counts.get(("object", object_type, phrase), 0)
+            resolved = fixture_of(self.resolve_noun(phrase, role) or "")
+            if count >= ATTESTED_MIN_COUNT and resolved == fixture_of(object_type):
+                words.setdefault(phrase, Word(phrase, count, "lexicon"))
         if not words:  # the name at least, even if it reads as another type
             words[name] = name_word
         return sorted(words.values(), key=lambda w: (-w.count, w.phrase))

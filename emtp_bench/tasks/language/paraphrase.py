@@ -66,9 +66,9 @@ from emtp_bench.tasks.language.wordnet import synonym_source
 from emtp_bench.tasks.spec import TaskSpec
 
 PATTERNS: dict[str, tuple[str, ...]] = {
-    "I": ("imperative", "polite", "need", "question", "state"),
-    "II": ("imperative", "polite", "need", "question", "state"),
-    "III": ("imperative", "polite", "need", "question", "state", "first_then"),
+    "I": ("imperative", "polite", "need", "question", "state", "situation"),
+    "II": ("imperative", "polite", "need", "question", "state", "situation"),
+    "III": ("imperative", "polite", "need", "question", "state", "situation", "first_then"),
     "IV": ("imperative", "polite", "need", "statement"),
 }
 POLITE_FRAMES = (
@@ -115,8 +115,8 @@ STATE_FRAMES_III = (
     "Make sure {np} {is} {adj}, then {b}.",
     "{NP} should be {adj}; then {b}.",
     "I want {np} {adj}, so {b}.",
-    "{NP} should end up {adj}. Then {b}.",
-    "Once {np} {is} {adj}, {b}.",
+    "{NP} should be {adj}. Then {b}.",
+    "{NP} {needs} to be {adj} before you {b}.",
 )
 #: Predicative states of the processes, weighted by their uses in ALFRED's train task
 #: descriptions (word counts, all senses): warm 368, hot 139; chilled 1246, cold 545, cool
@@ -126,6 +126,29 @@ STATE_WORDS: dict[str, tuple[tuple[str, int], ...]] = {
     "cool": (("chilled", 1246), ("cold", 545), ("cool", 311)),
     "clean": (("clean", 1113), ("washed", 345), ("rinsed", 190)),
 }
+#: ``situation``: how things are, then the request ("The bread is cold. Warm it up, please.").
+#: States opposite to a process's, weighted by their uses in ALFRED's train task and step
+#: descriptions (word counts): cold 673; warm 530, hot 173; dirty 464.
+SITUATION_STATES: dict[str, tuple[tuple[str, int], ...]] = {
+    "heat": (("cold", 673),),
+    "cool": (("warm", 530), ("hot", 173)),
+    "clean": (("dirty", 464),),
+}
+SITUATION_FRAMES: dict[str, tuple[str, ...]] = {
+    "process": ("{NP} {is} {adj}.", "{NP} {is} a bit {adj}.", "{NP} {is} too {adj}."),
+    "put": ("{NP} {is} lying around.", "{NP} {is} out of place.", "{NP} {is} in the way."),
+    "throw": ("{NP} {has} gone bad.", "{NP} {is} no good any more.", "Nobody needs {np} any more."),
+}
+REQUEST_FRAMES = ("{R}.", "Please {r}.", "Could you {r}?", "Can you {r}?", "{R}, please.")
+#: Type III's {prep}: the receptacle's preposition (:func:`~emtp_bench.tasks.spec.preposition`)
+#: or a variant of it, weighted by ALFRED's train task descriptions after a put verb: in 5211,
+#: into 720, inside 337; on 6831, on top of 309, onto 180. Carrying verbs take "to" (move
+#: 2136 times "to", 112 "into").
+PREP_VARIANTS: dict[str, tuple[tuple[str, int], ...]] = {
+    "in": (("in", 5211), ("into", 720), ("inside", 337)),
+    "on": (("on", 6831), ("on top of", 309), ("onto", 180)),
+}
+TO_VERBS = frozenset(("move", "bring", "take", "carry"))
 FIRST_THEN_FRAMES = (
     "First {a}, then {b}.",
     "{A} first, and then {b}.",
@@ -203,6 +226,7 @@ class _Candidate:
     base: str = ""
     text: str | None = None
     choice: float = 0.0  # a uniform draw for the pattern's own choices (the state word)
+    prep_choice: float = 0.0  # a uniform draw for the preposition variant
 
 
 def expected_parse(spec: TaskSpec) -> ParsedInstruction:
@@ -406,6 +430,7 @@ class Paraphraser:
         shift = bool(rng.random() < 0.5)
         frame = int(rng.integers(120))
         choice = float(rng.random())
+        prep_choice = float(rng.random())
         subs: list[Substitution] = []
         values: dict[str, str] = {}
         if spec.task_type == "IV":  # the task's objects lie in its scene: name each one only
@@ -443,11 +468,22 @@ class Paraphraser:
             values["put_verb"] = pick("put_verb", "put")
             noun = pick("put_receptacle", spec.put_receptacle)
             values["put_receptacle"] = _article(noun, indefinite[1])
-            values["prep"] = preposition_for(spec.put_receptacle)
+            prep = preposition_for(spec.put_receptacle)
+            if split_phrase(values["put_verb"])[0] in TO_VERBS:
+                prep = "to"
+            values["prep"] = _weighted(PREP_VARIANTS.get(prep, ((prep, 1),)), prep_choice)
         used = set(template.slots)
         subs = [s for s in subs if s.slot in used]
         return _Candidate(
-            template, pattern, pronoun, shift, frame, values, tuple(subs), choice=choice
+            template,
+            pattern,
+            pronoun,
+            shift,
+            frame,
+            values,
+            tuple(subs),
+            choice=choice,
+            prep_choice=prep_choice,
         )
 
     # realisation ----------------------------------------------------------------------------
@@ -461,6 +497,9 @@ class Paraphraser:
             cand.base = base
             if cand.template.task_type == "IV":
                 cand.text = self._tidy(cand)
+                continue
+            if cand.pattern == "situation":
+                cand.text = _situation(cand)
                 continue
             try:
                 cand.text = self._convert(cand, docs[base])
@@ -553,6 +592,8 @@ class Paraphraser:
         texts = list(dict.fromkeys(_text(m) for m in mentions))
         if cand.template.task_type == "III":
             texts = texts[:1]
+        if cand.pattern != "need":  # "the tomato should be warm", not "a tomato ..."
+            texts = [_definite(t) for t in texts]
         return " and ".join(texts), cand.template.task_type == "II"
 
     def _need(self, cand: _Candidate, verbs: list[tuple], mentions: list) -> str:
@@ -684,6 +725,40 @@ def _article(noun: str, indefinite: bool) -> str:
     if not indefinite or noun.lower() in DEFINITE_ONLY:
         return f"the {noun}"
     return f"{'an' if noun[:1].lower() in 'aeiou' else 'a'} {noun}"
+
+
+def _situation(cand: _Candidate) -> str:
+    """ "The bread is cold. Warm it up, please.": how the object is, then the request with
+    a pronoun, built from the candidate's slot words."""
+    values = cand.values
+    two = cand.template.task_type == "II"
+    first = _definite(values["object"])
+    noun_phrase = f"{first} and {values['object2']}" if two else first
+    action = cand.template.action
+    pronoun = "them" if two else "it"
+
+    def said(phrase: str) -> str:
+        head, particle = split_phrase(phrase)
+        return f"{head} {pronoun} {particle}".strip()
+
+    request = said(values["verb"])
+    if cand.template.task_type == "III":
+        put = said(values["put_verb"])
+        request += f" and {put} {values['prep']} {values['put_receptacle']}"
+        cand.pronoun = True
+    kind = "process" if action in SITUATION_STATES else action
+    frames = SITUATION_FRAMES[kind]
+    states = SITUATION_STATES.get(action, (("", 1),))
+    forms = _agreement(noun_phrase, two)
+    state = frames[cand.frame % len(frames)].format(adj=_weighted(states, cand.choice), **forms)
+    frame = REQUEST_FRAMES[(cand.frame // len(frames)) % len(REQUEST_FRAMES)]
+    return f"{state} {_sentence(frame.format(r=request, R=_upper_first(request)))}"
+
+
+def _definite(noun_phrase: str) -> str:
+    """ "a counter" -> "the counter"."""
+    head, _, rest = noun_phrase.partition(" ")
+    return f"the {rest}" if head.lower() in ("a", "an") else noun_phrase
 
 
 def _agreement(noun_phrase: str, plural: bool) -> dict[str, str]:

@@ -143,7 +143,17 @@ CARRY_VERBS = frozenset(
 PUT_AWAY_VERBS: tuple[str, ...] = ("put away", "store", "put back", "tidy away", "stow")
 
 #: Put phrases for the explicit put of a Type III task ("... and put it on the counter").
-PLACE_VERBS: tuple[str, ...] = ("put", "place", "set", "put down", "place down", "set down")
+PLACE_VERBS: tuple[str, ...] = (
+    "put",
+    "place",
+    "set",
+    "put down",
+    "place down",
+    "set down",
+    "move",
+    "drop",
+    "bring",
+)
 
 #: Throw phrases complete on their own ("throw away the apple", not "throw the apple").
 THROW_VERBS: tuple[str, ...] = (
@@ -286,6 +296,27 @@ ALTERNATE_NAMES: dict[str, tuple[str, ...]] = {
     "Vase": ("flower vase",),
     "Pan": ("frying pan",),
 }
+
+#: Names people use for a type that the paraphrase pools' thresholds leave out (used 5 to 9
+#: times in ALFRED's train descriptions, or in 1-2 % of the type's mentions): checked by hand
+#: to name the type itself. The lexicon's other rows of that size name another thing
+#: ("magazine", "tissue", "oven"), a part ("faucet", "tank") or a look ("metal knife").
+ATTESTED_NAMES: dict[str, tuple[str, ...]] = {
+    "CellPhone": ("cellphone",),
+    "Cloth": ("washcloth",),
+    "CD": ("disk",),
+    "Pan": ("fry pan",),
+    "PepperShaker": ("pepper grinder",),
+    "Statue": ("sculpture",),
+    "GarbageCan": ("trashcan",),
+    "SideTable": ("bedside table",),
+    "CoffeeTable": ("center table",),
+    "Desk": ("computer desk",),
+    "Shelf": ("book shelf",),
+    "SinkBasin": ("kitchen sink",),
+    "Ottoman": ("foot rest",),
+}
+ATTESTED_MIN_COUNT = 5
 
 #: Mass nouns: said with "the", never "a"/"an" ("a bread", "a trash" are wrong).
 DEFINITE_ONLY = frozenset("bread lettuce soap salt trash garbage wine cabbage".split()) | {
