@@ -2,8 +2,9 @@
 
 The cases are the committed labelled set ``tests/data/instructions.tsv`` (instructions
 written for this project, not in ALFRED): state adjectives, phrasal verbs, compound nouns,
-coordination, pronouns and instructions of several sentences. Rows the parser is known to
-misread are strict expected failures, so a fix shows up as a failing test.
+coordination, pronouns, nouns used as verbs and instructions of several sentences. Rows
+the parser is known to misread are strict expected failures, so a fix shows up as a
+failing test.
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ def test_the_labelled_set_covers_every_construction():
         "coordination",
         "pronoun",
         "sentences",
+        "noun_verb",
     }
-    assert len(ROWS) == 50
+    assert len(ROWS) == 56
     assert set(KNOWN_MISREADS) <= {row[1] for row in ROWS}
 
 
@@ -109,6 +111,11 @@ def test_coordination(parser, text, expected):
 
 @pytest.mark.parametrize(("text", "expected"), cases("pronoun"))
 def test_pronouns(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("noun_verb"))
+def test_nouns_used_as_verbs(parser, text, expected):
     assert reading(parser, text) == expected
 
 

@@ -592,14 +592,14 @@ class Paraphraser:
         texts = list(dict.fromkeys(_text(m) for m in mentions))
         if cand.template.task_type == "III":
             texts = texts[:1]
-        if cand.pattern != "need":  # "the tomato should be warm", not "a tomato ..."
-            texts = [_definite(t) for t in texts]
+        texts = [_definite(t) for t in texts]  # "the tomato has to be", not "a tomato ..."
         return " and ".join(texts), cand.template.task_type == "II"
 
     def _need(self, cand: _Candidate, verbs: list[tuple], mentions: list) -> str:
         """ "I need {np} {participle phrase}": the object(s), then each action's participle
         (the ``question`` pattern asks it: "Can the bread be heated?")."""
         noun_phrase, plural = self._noun_phrase(cand, mentions)
+        cand.pronoun = False  # built from the object phrase: no repetition to replace
         parts: list[str] = []
         for verb, action in verbs:
             phrase = self.parser.verb_phrase_candidates(verb)[0]
