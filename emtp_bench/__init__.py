@@ -28,10 +28,12 @@ def make_env(
     *,
     split: str | Path | None = None,
     render_mode: str | None = None,
+    interface: str = "ids",
 ) -> EmtpParallelEnv:
     """A PettingZoo ParallelEnv for ``episode``: an ``EpisodeSpec``, an episode id with
     ``split=`` its split directory, or a row of ``load(..., "episodes")`` (see
-    :mod:`emtp_bench.environment` and :mod:`emtp_bench.sim.env`)."""
+    :mod:`emtp_bench.environment` and :mod:`emtp_bench.sim.env`); ``interface="learnable"``
+    gives fixed spaces across scenes (:mod:`emtp_bench.learnable`)."""
     from emtp_bench.environment import make_env as _make_env
 
     return _make_env(
@@ -41,6 +43,7 @@ def make_env(
         world=world,
         split=split,
         render_mode=render_mode,
+        interface=interface,
     )
 
 

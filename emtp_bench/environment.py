@@ -24,6 +24,7 @@ from emtp_bench.sim.subgoal import SubgoalParallelEnv
 from emtp_bench.sim.world import World
 
 ACTION_SPACES = ("low", "subgoal")
+INTERFACES = ("ids", "learnable")
 SPLIT_DIR_ATTR = "split_dir"  # key of DataFrame.attrs naming where emtp_bench.load read it
 CHECKED_FIELDS = ("scene_id", "n_agents", "max_steps", "mask_level", "setting", "task_type")
 
@@ -36,19 +37,64 @@ def make_env(
     *,
     split: Path | str | None = None,
     render_mode: str | None = None,
+    interface: str = "ids",
 ) -> EmtpParallelEnv:
     """The PettingZoo ParallelEnv of one episode (see the module docstring).
 
     ``action_space`` is ``"low"`` or ``"subgoal"``; ``world`` may pass an already compiled
     :class:`World` of the episode's scene (for example ``SplitData.world_of``) so that
     episodes of one scene share its tables; ``render_mode`` is None, ``"rgb_array"`` or
-    ``"ansi"``.
+    ``"ansi"``. ``interface="learnable"`` gives the fixed spaces of
+    :mod:`emtp_bench.learnable` instead of the scene's instance ids (an episode of a full
+    split: an id with ``split=``, or a loaded row).
     """
     if action_space not in ACTION_SPACES:
         raise EmtpError(f"action_space must be 'low' or 'subgoal', got '{action_space}'")
+    if interface not in INTERFACES:
+        raise EmtpError(f"interface must be 'ids' or 'learnable', got '{interface}'")
+    if interface == "learnable":
+        return _learnable(episode, split, communication, action_space, render_mode)
     spec, world = resolve_episode(episode, split, world)
     cls = SubgoalParallelEnv if action_space == "subgoal" else EmtpParallelEnv
     return cls(spec, communication=communication, world=world, render_mode=render_mode)
+
+
+def _learnable(episode: Any, split, communication: bool, action_space: str, render_mode):
+    from emtp_bench.learnable import make_learnable_env
+
+    if isinstance(episode, EpisodeSpec):
+        raise EmtpError(
+            "make_env(interface='learnable') needs an episode of a split (an id with split=, "
+            "or a loaded row): it reads the instruction's types from the split's tasks"
+        )
+    if isinstance(episode, str):
+        if split is None:
+            raise EmtpError(
+                f"make_env: episode id '{episode}' needs split= the split directory holding it"
+            )
+        episode_id, source = episode, split
+    else:
+        row = _as_row(episode)
+        if row is None:
+            raise EmtpError(
+                "make_env: an episode is an episode id with split=DIR or a row of "
+                f"emtp_bench.load(..., 'episodes'), got {type(episode).__name__}"
+            )
+        source = split if split is not None else _row_split_dir(episode)
+        if source is None:
+            raise EmtpError(
+                f"make_env: the row of episode '{row['episode_id']}' does not say which split "
+                "it came from; pass split= the split directory"
+            )
+        episode_id = str(row["episode_id"])
+        _from_split(source, episode_id, row, None)  # the row must match the stored episode
+    return make_learnable_env(
+        source,
+        episode_id,
+        communication=communication,
+        action_space=action_space,
+        render_mode=render_mode,
+    )
 
 
 def resolve_episode(

@@ -53,6 +53,8 @@ class SubgoalParallelEnv(EmtpParallelEnv):
         self._obs_space = spaces.Dict(low)
         self._fields = field_cache(self.world.grid)
         self.low_level_actions: list[list[str | None]] = []
+        #: called with the world state after every low-level joint step (or None)
+        self.low_step_hook = None
 
     # encoding -------------------------------------------------------------------------------
     @staticmethod
@@ -170,6 +172,8 @@ class SubgoalParallelEnv(EmtpParallelEnv):
                 [None if x is None else x.text(self.world.object_ids) for x in joint]
             )
             self._results = list(info.results)
+            if self.low_step_hook is not None:
+                self.low_step_hook(self.world_state)
             low_steps += 1
             done = self.episode.goal is not None and self.episode.goal.holds(
                 self.world, self.world_state
