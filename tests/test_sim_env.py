@@ -552,3 +552,18 @@ def test_make_env_input_errors_are_one_clear_line(tmp_path):
         with pytest.raises(EmtpError, match=message) as caught:
             make_env(*args, **kwargs)
         assert "\n" not in str(caught.value)
+
+
+def test_the_example_of_docs_environment_runs(tmp_path_factory, capsys):
+    import re
+    from pathlib import Path
+
+    from tiny_build import tiny_build
+
+    dataset, _ = tiny_build(tmp_path_factory)
+    text = (Path(__file__).parents[1] / "docs" / "environment.md").read_text(encoding="utf-8")
+    (code,) = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert '"out/default"' in code
+    exec(compile(code.replace('"out/default"', repr(str(dataset))), "environment.md", "exec"), {})
+    printed = capsys.readouterr().out
+    assert printed.startswith("step ") and "0 agent_0 at (i=" in printed
