@@ -554,7 +554,7 @@ def test_make_env_input_errors_are_one_clear_line(tmp_path):
         assert "\n" not in str(caught.value)
 
 
-def test_the_example_of_docs_environment_runs(tmp_path_factory, capsys):
+def test_the_examples_of_docs_environment_run(tmp_path_factory, capsys):
     import re
     from pathlib import Path
 
@@ -562,8 +562,11 @@ def test_the_example_of_docs_environment_runs(tmp_path_factory, capsys):
 
     dataset, _ = tiny_build(tmp_path_factory)
     text = (Path(__file__).parents[1] / "docs" / "environment.md").read_text(encoding="utf-8")
-    (code,) = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert '"out/default"' in code
-    exec(compile(code.replace('"out/default"', repr(str(dataset))), "environment.md", "exec"), {})
-    printed = capsys.readouterr().out
-    assert printed.startswith("step ") and "0 agent_0 at (i=" in printed
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks and '"out/default"' in blocks[0]
+    for n, code in enumerate(blocks):  # each example as written, on the tiny build
+        code = code.replace('"out/default', f'"{dataset}')
+        exec(compile(code, f"environment.md example {n + 1}", "exec"), {})
+        if n == 0:
+            printed = capsys.readouterr().out
+            assert printed.startswith("step ") and "0 agent_0 at (i=" in printed
