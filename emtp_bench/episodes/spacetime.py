@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 from emtp_bench.episodes.chains import Stage
@@ -49,6 +50,12 @@ class Reservations:
             self._build(max(t, 64))
         return self._masks[t]
 
+    def tables(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """The (time, cell) bool tables of :meth:`mask` and :meth:`free_forever_from`,
+        covering every time up to at least ``t``."""
+        self.mask(t)
+        return self._masks, self._free
+
     def free_forever_from(self, t: int) -> np.ndarray:
         """Cells no planned agent occupies at any time >= t."""
         if self._free is None or t >= len(self._free):
@@ -59,26 +66,52 @@ class Reservations:
 def plan_agent(
     world: World, start: int, stages: Sequence[Stage], reserved: Reservations, horizon: int
 ) -> list[Action]:
-    """Fewest-steps actions doing ``stages`` from ``start`` while avoiding ``reserved``."""
+    """Fewest-steps actions doing ``stages`` from ``start`` while avoiding ``reserved``.
+
+    The layers come from the compiled search (:func:`_search_compiled`); the same plan as
+    :func:`plan_agent_reference`, which keeps the definition in numpy."""
+    return _plan(world, start, stages, reserved, horizon, _search_compiled)
+
+
+def plan_agent_reference(
+    world: World, start: int, stages: Sequence[Stage], reserved: Reservations, horizon: int
+) -> list[Action]:
+    """:func:`plan_agent` with the layers searched by the numpy definition."""
+    return _plan(world, start, stages, reserved, horizon, _search_reference)
+
+
+def _plan(world, start, stages, reserved, horizon, search) -> list[Action]:
     n = world.n_states
-    n_stage = len(stages)
+    if not stages:
+        return []
+    goal_masks = np.zeros((len(stages), n), dtype=bool)
+    for k, stage in enumerate(stages):
+        goal_masks[k, stage.goal_states] = True
+    reserved.mask(horizon + 1)  # build the tables once for the whole horizon
+    layers = search(world, start, goal_masks, reserved, horizon)
+    if layers is None:
+        raise ExpertError(f"no collision-free plan within {horizon} steps")
+    return _reconstruct(world, stages, layers, reserved, goal_masks)
+
+
+def _search_reference(world, start, goal_masks, reserved, horizon):
+    """Layers ``[t][stage, state]`` of the states reachable at each joint step ``t``, until
+    the first layer holding a finished state (``None`` if none within ``horizon``).
+
+    Layer ``t + 1`` holds, for a state not on a cell of ``H(t + 1)`` in layer ``t`` at a
+    stage below the last: itself (Wait), both rotations, the cell ahead if outside ``H(t)``
+    and ``H(t + 1)`` (MoveAhead), and itself at the next stage if it is a goal of the
+    stage (the interaction); finished states are kept only on cells free from ``t + 1`` on.
+    """
+    n_stage, n = goal_masks.shape
     ahead = np.asarray(world.ahead)
     left = np.asarray(world.left)
     right = np.asarray(world.right)
     valid_move = ahead >= 0
     cells = np.arange(n) >> 2
-    goal_masks = []
-    for stage in stages:
-        g = np.zeros(n, dtype=bool)
-        g[stage.goal_states] = True
-        goal_masks.append(g)
-    layers = []
     cur = np.zeros((n_stage + 1, n), dtype=bool)
     cur[0, start] = True
-    if n_stage == 0:
-        return []
-    layers.append(cur)
-    reserved.mask(horizon + 1)  # build the tables once for the whole horizon
+    layers = [cur]
     src_idx = np.flatnonzero(valid_move)
     dst = ahead[src_idx]
     for t in range(horizon):
@@ -103,10 +136,63 @@ def plan_agent(
         layers.append(nxt)
         cur = nxt
         if cur[n_stage].any():
-            return _reconstruct(world, stages, layers, reserved, goal_masks)
+            return layers
         if not cur.any():
             break
-    raise ExpertError(f"no collision-free plan within {horizon} steps")
+    return None
+
+
+def _search_compiled(world, start, goal_masks, reserved, horizon):
+    """:func:`_search_reference` run by the compiled kernel (the same layers)."""
+    masks, free = reserved.tables(horizon + 1)
+    layers, last = _layers_kernel(world.grid.succ, goal_masks, masks, free, start, horizon)
+    return None if last < 0 else layers[: last + 1]
+
+
+@numba.njit(cache=True, nogil=True)
+def _layers_kernel(succ, goal_masks, masks, free, start, horizon):  # pragma: no cover - compiled
+    """Layers of :func:`_search_reference` over the successor table ``succ`` (columns
+    MoveAhead, RotateLeft, RotateRight; -1 where blocked), the reservation ``masks`` and
+    ``free`` tables ``[t, cell]``; returns the layers and the last one's index (-1: none)."""
+    n_stage, n = goal_masks.shape
+    capacity = 32
+    layers = np.zeros((capacity, n_stage + 1, n), dtype=np.bool_)
+    layers[0, 0, start] = True
+    for t in range(horizon):
+        if t + 1 >= capacity:
+            grown = np.zeros((2 * capacity, n_stage + 1, n), dtype=np.bool_)
+            grown[:capacity] = layers
+            layers = grown
+            capacity *= 2
+        h_now = masks[t]
+        h_next = masks[t + 1]
+        reached = False
+        for k in range(n_stage):
+            for s in range(n):
+                if not layers[t, k, s] or h_next[s >> 2]:
+                    continue
+                layers[t + 1, k, s] = True
+                layers[t + 1, k, succ[s, 1]] = True
+                layers[t + 1, k, succ[s, 2]] = True
+                d = succ[s, 0]
+                if d >= 0 and not (h_now[d >> 2] or h_next[d >> 2]):
+                    layers[t + 1, k, d] = True
+                if goal_masks[k, s]:
+                    layers[t + 1, k + 1, s] = True
+                reached = True
+        finished = False
+        free_now = free[t + 1]
+        for s in range(n):
+            if layers[t + 1, n_stage, s]:
+                if free_now[s >> 2]:
+                    finished = True
+                else:
+                    layers[t + 1, n_stage, s] = False
+        if finished:
+            return layers, t + 1
+        if not reached:
+            break
+    return layers, -1
 
 
 def _reconstruct(world, stages, layers, reserved, goal_masks) -> list[Action]:

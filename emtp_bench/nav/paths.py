@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -73,6 +74,49 @@ def _search_table(grid: NavGrid, blocked: np.ndarray | None) -> np.ndarray:
 
 
 def _reverse_bfs(table: np.ndarray, n_states: int, goals: Sequence[np.ndarray]) -> np.ndarray:
+    """(k, n_states) int32 fields for ``k`` goal sets: :func:`_reverse_bfs_reference`
+    computed by the compiled queue search :func:`_bfs_kernel` (the same fields)."""
+    if not goals:
+        return np.empty((0, n_states), dtype=np.int32)
+    offsets = np.zeros(len(goals) + 1, dtype=np.int64)
+    offsets[1:] = np.cumsum([g.size for g in goals])
+    flat = np.concatenate(goals).astype(np.int64)
+    return _bfs_kernel(np.ascontiguousarray(table, dtype=np.int64), n_states, flat, offsets)
+
+
+@numba.njit(cache=True, nogil=True)
+def _bfs_kernel(table, n_states, goals, offsets):  # pragma: no cover - compiled
+    """Breadth-first search from ``goals[offsets[m]:offsets[m + 1]]`` for each set ``m``
+    over ``table`` (predecessors; ``n_states`` where there is none), one FIFO queue."""
+    k = offsets.size - 1
+    out = np.full((k, n_states), UNREACHABLE, dtype=np.int32)
+    queue = np.empty(n_states, dtype=np.int64)
+    for m in range(k):
+        dist = out[m]
+        head = 0
+        tail = 0
+        for q in range(offsets[m], offsets[m + 1]):
+            g = goals[q]
+            if dist[g] == UNREACHABLE:
+                dist[g] = 0
+                queue[tail] = g
+                tail += 1
+        while head < tail:
+            s = queue[head]
+            head += 1
+            d = dist[s] + 1
+            for a in range(table.shape[1]):
+                p = table[s, a]
+                if p < n_states and dist[p] == UNREACHABLE:
+                    dist[p] = d
+                    queue[tail] = p
+                    tail += 1
+    return out
+
+
+def _reverse_bfs_reference(
+    table: np.ndarray, n_states: int, goals: Sequence[np.ndarray]
+) -> np.ndarray:
     """(k, n_states) int32 fields for ``k`` goal sets, searched together level by level.
 
     Set ``k`` occupies the slice ``[k * (n_states + 1), (k + 1) * (n_states + 1))`` of one flat

@@ -3,12 +3,14 @@
 ``staged_field(grid, initial)`` returns, for every state ``x``, the minimum over sources
 ``s`` of ``dist(x, s) + initial[s]`` (``initial`` is :data:`UNREACHABLE` for non-sources):
 the cost of reaching a stage's goal and then finishing the remaining stages from there.
-It is Dial's bucket algorithm run backwards over the predecessor table, one level at a
-time with numpy.
+:func:`staged_field_reference` is Dial's bucket algorithm run backwards over the
+predecessor table, one level at a time with numpy; :func:`staged_field` computes the same
+field with a compiled two-queue search.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from emtp_bench.nav.grid import NavGrid
@@ -19,6 +21,56 @@ def staged_field(
     grid: NavGrid, initial: np.ndarray, blocked: np.ndarray | None = None
 ) -> np.ndarray:
     """int32 field: min over sources of (actions to reach the source + its initial cost)."""
+    table = _search_table(grid, blocked if blocked is not None and blocked.any() else None)
+    initial = np.asarray(initial)
+    sources = np.flatnonzero(initial < UNREACHABLE)
+    costs = initial[sources].astype(np.int64)
+    order = np.argsort(costs, kind="stable")
+    return _staged_kernel(table, grid.n_states, sources[order].astype(np.int64), costs[order])
+
+
+@numba.njit(cache=True, nogil=True)
+def _staged_kernel(table, n, sources, costs):  # pragma: no cover - compiled
+    """Unit-cost shortest distances from ``sources`` (ascending ``costs``, their starting
+    values) over ``table`` (predecessors; ``n`` where there is none): nodes leave in
+    nondecreasing distance, taken from the sorted sources or from the FIFO of reached
+    nodes, whichever is nearer; each node is expanded once."""
+    dist = np.full(n, np.int64(UNREACHABLE), dtype=np.int64)
+    for q in range(sources.size):
+        if costs[q] < dist[sources[q]]:
+            dist[sources[q]] = costs[q]
+    done = np.zeros(n, dtype=np.bool_)
+    queue = np.empty(n, dtype=np.int64)
+    head = 0
+    tail = 0
+    q = 0
+    while q < sources.size or head < tail:
+        if head == tail or (q < sources.size and costs[q] <= dist[queue[head]]):
+            node = sources[q]
+            q += 1
+        else:
+            node = queue[head]
+            head += 1
+        if done[node]:
+            continue
+        done[node] = True
+        d = dist[node] + 1
+        for a in range(table.shape[1]):
+            p = table[node, a]
+            if p < n and d < dist[p]:
+                dist[p] = d
+                queue[tail] = p
+                tail += 1
+    out = np.empty(n, dtype=np.int32)
+    for s in range(n):
+        out[s] = dist[s] if dist[s] < UNREACHABLE else UNREACHABLE
+    return out
+
+
+def staged_field_reference(
+    grid: NavGrid, initial: np.ndarray, blocked: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`staged_field` as Dial's bucket algorithm, one level at a time with numpy."""
     n = grid.n_states
     table = _search_table(grid, blocked if blocked is not None and blocked.any() else None)
     dist = np.full(n + 1, UNREACHABLE, dtype=np.int64)
