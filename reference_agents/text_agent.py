@@ -12,6 +12,8 @@ Its decision is a function of the current observation alone (the text carries th
    chosen receptacle gives (and, Type III, lies on the named receptacle), or lies in or on
    the chosen receptacle for put/throw; else the agent holding an instance carries on
    (heat/cool/clean with, put in, throw away), and an idle agent picks up a known instance;
+   (a pick-up in progress keeps its agent and instance); when every free agent's hand is
+   full, one puts its finished object down first;
 4. agents with nothing to do explore while any room is not fully explored, then wait.
 
 A command equal to the one in progress is sent as ``continue``. Centralized mode plans all
@@ -94,26 +96,40 @@ class ScriptedPlanner:
                     free.remove(who)
                 claimed.add(obj)
                 continue
-            for o in view.of_word(chain.object_word):
-                if o.holder is None and not self._placed_right(
-                    view, task, chain, o, receptacles[chain.slot]
-                ):
-                    picks.append(o.name)
-                    break
+            options = [
+                o.name
+                for o in view.of_word(chain.object_word)
+                if o.holder is None
+                and not self._placed_right(view, task, chain, o, receptacles[chain.slot])
+            ]
+            if not options:
+                continue
+            keeping = [
+                w
+                for w in free
+                if view.agents[w].busy
+                and view.agents[w].command in {f"pick up {n}" for n in options}
+            ]
+            if keeping:  # a pick-up in progress keeps its agent and its instance
+                commands[keeping[0]] = view.agents[keeping[0]].command
+                free.remove(keeping[0])
+            else:
+                picks.append(options[0])
         for name in picks:
-            for who in list(free):
-                if f"pick up {name}" in view.agents[who].commands:
-                    commands[who] = f"pick up {name}"
+            takers = [w for w in free if f"pick up {name}" in view.agents[w].commands]
+            if takers:
+                commands[takers[0]] = f"pick up {name}"
+                free.remove(takers[0])
+                continue
+            for who in free:  # only hands full: put down a finished object first
+                agent = view.agents[who]
+                if agent.holding is not None and agent.holding not in claimed:
+                    commands[who] = self._drop(agent)
                     free.remove(who)
                     break
         for who in free:
             agent = view.agents[who]
-            if "explore" in agent.commands:
-                commands[who] = "explore"
-            elif agent.holding is not None and agent.holding not in claimed:
-                commands[who] = self._drop(agent)
-            else:
-                commands[who] = "wait"
+            commands[who] = "explore" if "explore" in agent.commands else "wait"
         for who, cmd in commands.items():
             agent = view.agents[who]
             if agent.busy and cmd == agent.command:

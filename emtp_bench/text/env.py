@@ -43,6 +43,7 @@ from emtp_bench.sim.observe import visible_mask
 from emtp_bench.sim.rules import THROW_RECEPTACLE
 from emtp_bench.sim.transition import transition
 from emtp_bench.sim.world import World, moved_anchors
+from emtp_bench.tasks.spec import preposition
 from emtp_bench.text import render
 from emtp_bench.text.commands import MESSAGE_LIMIT, Command, ParseError, command_text, parse
 from emtp_bench.text.memory import Memory
@@ -86,7 +87,7 @@ class TextEnv:
         self.names = object_names(w.types)
         self.name_index = {name: k for k, name in enumerate(self.names)}
         self.words = tuple(type_word(t) for t in w.types)
-        self.openable = tuple(o.openable for o in w.scene.objects)
+        self.preps = tuple(preposition(t) for t in w.types)
         self.views = cell_views(w)
         self.fields = field_cache(w.grid)
         rooms = w.scene.rooms
@@ -241,7 +242,7 @@ class TextEnv:
                     continue
                 rtype = w.types[k]
                 if w.receptacle[k] and rules.accepts(rtype, htype):
-                    prep = "in" if self.openable[k] else "on"
+                    prep = self.preps[k]
                     out[("put", h, names[k], "")] = f"put {h} {prep} {names[k]}"
                     if rtype == THROW_RECEPTACLE:
                         throw = True
@@ -338,11 +339,11 @@ class TextEnv:
             return GoTo(canonical, obj, PICKUP, f"you picked up {cmd.obj}")
         if cmd.verb == "throw":
             rec = self._nearest_garbage(agent, obj)
-            prep = "in" if self.openable[rec] else "on"
+            prep = self.preps[rec]
             return GoTo(canonical, rec, PUT, f"you put {cmd.obj} {prep} {self.names[rec]}")
         rec = self.name_index[cmd.rec]
         if cmd.verb == "put":
-            prep = "in" if self.openable[rec] else "on"
+            prep = self.preps[rec]
             return GoTo(canonical, rec, PUT, f"you put {cmd.obj} {prep} {cmd.rec}")
         code = PROCESS_CODE[cmd.verb]
         words = PROCESS_WORDS[cmd.verb]

@@ -43,7 +43,7 @@ def describe(env: TextEnv, k: int, viewer: int) -> str:
     else:
         p = st.parent[k]
         if p >= 0:
-            parts.append(f"{'in' if env.openable[p] else 'on'} {env.names[p]}")
+            parts.append(f"{env.preps[p]} {env.names[p]}")
         if st.put_step[k] >= 0:
             parts.append("moved")
     steps = st.flag_step[k]
