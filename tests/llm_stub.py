@@ -13,11 +13,12 @@ from reference_agents.text_agent import ScriptedPlanner
 
 class StubServer:
     """``with StubServer(kb, rules) as server: server.base_url``; ``server.requests`` counts
-    the requests answered."""
+    the requests answered; ``fail_first`` requests are refused with HTTP 503 first."""
 
-    def __init__(self, kb, rules):
+    def __init__(self, kb, rules, fail_first: int = 0):
         self.planner = ScriptedPlanner(kb, rules)
         self.requests = 0
+        self.failures = fail_first  # answer HTTP 503 to this many requests first
         self.lock = threading.Lock()
         stub = self
 
@@ -30,6 +31,12 @@ class StubServer:
                     self.send_error(404)
                     return
                 body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
+                with stub.lock:
+                    fail = stub.failures > 0
+                    stub.failures -= 1 if fail else 0
+                if fail:
+                    self.send_error(503, "warming up")
+                    return
                 observation = body["messages"][-1]["content"]
                 with stub.lock:
                     commands = stub.planner.decide(observation)
