@@ -42,13 +42,13 @@ from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.observe import visible_mask
 from emtp_bench.sim.rules import THROW_RECEPTACLE
 from emtp_bench.sim.transition import transition
-from emtp_bench.sim.world import World, moved_anchors
-from emtp_bench.tasks.spec import preposition
+from emtp_bench.sim.world import World, displaced_objects, moved_anchors
 from emtp_bench.text import render
 from emtp_bench.text.commands import MESSAGE_LIMIT, Command, ParseError, command_text, parse
 from emtp_bench.text.memory import Memory
-from emtp_bench.text.names import object_names, room_names, type_word
+from emtp_bench.text.names import room_names, type_word
 from emtp_bench.text.plans import Explore, GoTo, Plan, Single
+from emtp_bench.text.tables import world_text
 from emtp_bench.text.views import FAR, cell_views
 
 MODES = ("centralized", "decentralized")
@@ -84,10 +84,11 @@ class TextEnv:
         self.possible_agents = ["planner"] if mode == "centralized" else list(self.agent_names)
         self.agents: list[str] = []
         w = self.world
-        self.names = object_names(w.types)
+        self.text = world_text(w)
+        self.names = self.text.names
         self.name_index = {name: k for k, name in enumerate(self.names)}
         self.words = tuple(type_word(t) for t in w.types)
-        self.preps = tuple(preposition(t) for t in w.types)
+        self.preps = self.text.preps
         self.views = cell_views(w)
         self.fields = field_cache(w.grid)
         rooms = w.scene.rooms
@@ -97,6 +98,7 @@ class TextEnv:
         room_ids = np.array([self.room_of_room_id.get(int(r), 0) for r in self.views.room])
         self.cell_room = room_ids
         self.room_masks = [room_ids == r for r in range(len(rooms))]
+        self.room_cells = [int(m.sum()) for m in self.room_masks]
         self.everywhere = np.ones(self.views.n_cells, dtype=bool)
         self._poses: dict[int, np.ndarray] = {}
         self._has_poses = tuple(bool(p) for p in w.poses)
@@ -105,6 +107,21 @@ class TextEnv:
     # state helpers used by plans and rendering ----------------------------------------------
     def memory_of(self, agent: int) -> Memory:
         return self.memories[0 if self.mode == "centralized" else agent]
+
+    def cached(self, key: tuple, make):
+        """A text piece from the per-episode cache (keys carry the versions they depend
+        on: memory, explored cells, object facts)."""
+        value = self._text.get(key)
+        if value is None:
+            if len(self._text) > 20_000:
+                self._text.clear()
+            value = make()
+            self._text[key] = value
+        return value
+
+    def displaced(self) -> tuple[int, ...]:
+        """Objects carried or no longer where they started (per object facts)."""
+        return self.cached(("displaced", self.facts_version), lambda: displaced_objects(self.state))
 
     def poses_of(self, k: int) -> np.ndarray:
         """Interaction poses of object ``k`` where it is now (empty while carried)."""
@@ -175,7 +192,9 @@ class TextEnv:
         self.rng = make_rng(self.seed if seed is None else seed, "text-env")
         shared = self.mode == "centralized"
         count = 1 if shared else self.n
-        self.memories = [Memory(len(w.object_ids), self.views.n_cells) for _ in range(count)]
+        self.memories = [
+            Memory(len(w.object_ids), self.cell_room, len(self.rooms)) for _ in range(count)
+        ]
         self.plans: list[Plan | None] = [None] * self.n
         self.wants: list[int] = [-1] * self.n  # the cell each blocked walker waits to enter
         self.results: list[str] = ["none yet"] * self.n
@@ -184,9 +203,10 @@ class TextEnv:
         self.low_level_actions: list[list[str | None]] = []
         self.success_step: int | None = None
         self.executed: list[list[str | None]] = []  # per env step: each agent's command text
+        self.facts_version = 0  # bumped whenever an object's place, holder or state changes
+        self._text: dict[tuple, object] = {}
         self._perceive()
         self.agents = list(self.possible_agents)
-        self._admissible_cache: dict[int, dict] = {}
         return self._observations(), {name: {} for name in self.agents}
 
     def _perceive(self) -> None:
@@ -206,61 +226,80 @@ class TextEnv:
 
     # admissible commands ----------------------------------------------------------------------
     def admissible(self, agent: int) -> dict[tuple, str]:
-        """Command key -> canonical text of every command agent ``agent`` may give now."""
-        cached = self._admissible_cache.get(agent)
-        if cached is not None:
-            return cached
-        out: dict[tuple, str] = {}
-        if self.busy(agent):
-            out[("continue", "", "", "")] = "continue"
-        w = self.world
-        st = self.state
+        """Command key -> canonical text of every command agent ``agent`` may give now, in
+        the order the observation lists them."""
+        texts = self.entries(agent)
+        key_of = self.text.key_of
+        return self.cached(("admissible", id(texts)), lambda: {key_of[t]: t for t in texts})
+
+    def entries(self, agent: int) -> list[str]:
+        """The admissible commands' texts (cached on what they depend on)."""
         memory = self.memory_of(agent)
-        held = st.agents[agent].held
-        names = self.names
-        known = np.flatnonzero(memory.known).tolist()
-        moved = moved_anchors(st)
-        placed = self._has_poses
-        free = [
-            k
-            for k in known
-            if st.held_by[k] < 0 and (placed[k] if k not in moved else self._placed(k))
-        ]
-        for k in free:
-            out[("go", names[k], "", "")] = f"go to {names[k]}"
+        key = (
+            "entries",
+            0 if self.mode == "centralized" else agent,
+            memory.version,
+            memory.explored_version,
+            self.facts_version,
+            self.state.agents[agent].held,
+            self.busy(agent),
+        )
+        return self.cached(key, lambda: self._entries(agent))
+
+    def _allowed(self, agent: int) -> frozenset[str]:
+        texts = self.entries(agent)
+        return self.cached(("allowed", id(texts)), lambda: frozenset(texts))
+
+    def _entries(self, agent: int) -> list[str]:
+        texts: list[str] = ["continue"] if self.busy(agent) else []
+        memory = self.memory_of(agent)
+        held = self.state.agents[agent].held
+        reachable = memory.known & self._free_now()
+        tables = self.text
+        texts += tables.go[reachable].tolist()
         if held < 0:
-            for k in free:
-                if w.pickupable[k]:
-                    out[("pick", names[k], "", "")] = f"pick up {names[k]}"
+            texts += tables.pick[reachable & tables.pickupable].tolist()
         else:
-            h = names[held]
-            htype = w.types[held]
-            rules = w.rules
-            throw = False
-            for k in free:
-                if k == held:
-                    continue
-                rtype = w.types[k]
-                if w.receptacle[k] and rules.accepts(rtype, htype):
-                    prep = self.preps[k]
-                    out[("put", h, names[k], "")] = f"put {h} {prep} {names[k]}"
-                    if rtype == THROW_RECEPTACLE:
-                        throw = True
-                for verb in ("heat", "cool", "clean"):
-                    if rules.performs(verb, rtype, htype):
-                        out[(verb, h, names[k], "")] = f"{verb} {h} with {names[k]}"
-            if throw:
-                out[("throw", h, "", "")] = f"throw away {h}"
-        unexplored = ~memory.explored
-        if unexplored.any():
-            out[("explore", "", "", "")] = "explore"
-            for r, mask in enumerate(self.room_masks):
-                if (mask & unexplored).any():
-                    out[("explore", "", "", self.rooms[r])] = f"explore {self.rooms[r]}"
-        out[("wait", "", "", "")] = "wait"
-        out[("stop", "", "", "")] = "stop"
-        self._admissible_cache[agent] = out
-        return out
+            index, item_texts, garbage = tables.held_items(held)
+            ok = reachable[index] & (index != held)
+            chosen = np.flatnonzero(ok).tolist()
+            for n in chosen:
+                texts += item_texts[n]
+            if any(garbage[n] for n in chosen):
+                texts.append(tables.register(f"throw away {self.names[held]}"))
+        texts += self._explore_items(memory)
+        texts += ["wait", "stop"]
+        return texts
+
+    def _canonical(self, cmd: Command) -> str | None:
+        """The text an admissible command with ``cmd``'s key is listed as."""
+        if cmd.verb == "put":
+            rec = self.name_index.get(cmd.rec)
+            return None if rec is None else f"put {cmd.obj} {self.preps[rec]} {cmd.rec}"
+        return command_text(cmd.verb, cmd.obj, cmd.rec, cmd.room)
+
+    def _free_now(self) -> np.ndarray:
+        """Objects not carried that can be reached where they are now (per object facts)."""
+
+        def make() -> np.ndarray:
+            st = self.state
+            free = (np.asarray(st.held_by) < 0) & np.asarray(self._has_poses, dtype=bool)
+            for k in moved_anchors(st):
+                free[k] = st.held_by[k] < 0 and self._placed(k)
+            return free
+
+        return self.cached(("free", self.facts_version), make)
+
+    def _explore_items(self, memory: Memory) -> list[str]:
+        def make():
+            open_rooms = [r for r, n in enumerate(self.room_cells) if memory.room_seen[r] < n]
+            if not open_rooms:
+                return []
+            return ["explore"] + [
+                self.text.register(f"explore {self.rooms[r]}") for r in open_rooms
+            ]
+
+        return self.cached(("explore", id(memory), memory.explored_version), make)
 
     def _placed(self, k: int) -> bool:
         return self.poses_of(k).size > 0
@@ -316,10 +355,9 @@ class TextEnv:
                 return Single(shown, Action(WAIT), "not possible: say is for decentralized mode")
             self._outbox[agent] = cmd.message
             return Single(f"say {cmd.message}", Action(WAIT), "done: message sent")
-        admissible = self.admissible(agent)
-        if cmd.key not in admissible:
+        canonical = self._canonical(cmd)
+        if canonical is None or canonical not in self._allowed(agent):
             return Single(shown, Action(WAIT), f"not possible: {self._why_not(agent, cmd)}")
-        canonical = admissible[cmd.key]
         if cmd.verb == "continue":
             plan = self.plans[agent]
             assert plan is not None
@@ -409,7 +447,6 @@ class TextEnv:
             for j in range(self.n):
                 if j != sender:
                     self.inbox[j].append(f"{self.agent_names[sender]}: {message}")
-        self._admissible_cache = {}
         return self._finish(done)
 
     def _run(self) -> bool:
@@ -437,7 +474,13 @@ class TextEnv:
             for i in finished:
                 self._end_plan(i)
                 joint[i] = Action(WAIT)
+            before = self.state
             self.state, info = transition(world, self.state, joint)
+            if (
+                self.state.parent is not before.parent
+                or self.state.flag_step is not before.flag_step
+            ):
+                self.facts_version += 1
             self.low_level_actions.append(
                 [None if x is None else x.text(world.object_ids) for x in joint]
             )

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from emtp_bench.sim.observe import visible_mask
 from emtp_bench.text.names import type_word
 
 if TYPE_CHECKING:
@@ -58,16 +59,17 @@ def describe(env: TextEnv, k: int, viewer: int) -> str:
 
 def _rooms(env: TextEnv, agent: int | None) -> str:
     memory = env.memory_of(0 if agent is None else agent)
-    total = np.bincount(env.cell_room, minlength=len(env.rooms))
-    seen = np.bincount(env.cell_room[memory.explored], minlength=len(env.rooms))
-    here = -1
-    if agent is not None:
-        here = int(env.cell_room[env.state.agents[agent].pose >> 2])
+    here = -1 if agent is None else int(env.cell_room[env.state.agents[agent].pose >> 2])
+    key = ("rooms", id(memory), memory.explored_version, here)
+    return env.cached(key, lambda: _rooms_text(env, memory, here))
+
+
+def _rooms_text(env: TextEnv, memory, here: int) -> str:
     out = []
     for r, name in enumerate(env.rooms):
-        share = int(100 * seen[r] // total[r]) if total[r] else 100
-        note = f"{share}% explored"
-        out.append(f"{name} ({'you are here, ' if r == here else ''}{note})")
+        total = env.room_cells[r]
+        share = 100 * memory.room_seen[r] // total if total else 100
+        out.append(f"{name} ({'you are here, ' if r == here else ''}{share}% explored)")
     return "Rooms: " + ", ".join(out) + "."
 
 
@@ -80,15 +82,36 @@ def _where(env: TextEnv, agent: int) -> str:
 
 def _known(env: TextEnv, agent: int) -> str:
     memory = env.memory_of(agent)
-    items = [describe(env, k, agent) for k in np.flatnonzero(memory.known).tolist()]
+    viewer = agent if env.mode == "decentralized" else -1
+    key = ("known", id(memory), memory.version, env.facts_version, viewer)
+    return env.cached(key, lambda: _known_text(env, memory, viewer))
+
+
+def _known_text(env: TextEnv, memory, viewer: int) -> str:
+    items = env.text.start_descriptions[memory.known].tolist()
+    moved = env.displaced()
+    if moved:
+        known = memory.known
+        position = np.cumsum(known) - 1
+        for k in moved:
+            if known[k]:
+                items[position[k]] = describe(env, k, viewer)
     return "Known objects: " + ("; ".join(items) if items else "none") + "."
 
 
 def _sees(env: TextEnv, agent: int) -> str:
-    from emtp_bench.sim.observe import visible_mask
+    pose = env.state.agents[agent].pose
+    if not env.displaced():  # the world as it started: shared by its episodes
+        sights = env.text.start_sights
+        text = sights.get(pose)
+        if text is None:
+            text = sights[pose] = _sees_text(env, agent)
+        return text
+    return env.cached(("sees", pose, env.facts_version), lambda: _sees_text(env, agent))
 
-    mask = visible_mask(env.world, env.state, agent)
-    names = [env.names[k] for k in np.flatnonzero(mask).tolist()]
+
+def _sees_text(env: TextEnv, agent: int) -> str:
+    names = env.text.name_array[visible_mask(env.world, env.state, agent)].tolist()
     return "You see: " + (", ".join(names) if names else "nothing") + "."
 
 
@@ -102,10 +125,9 @@ def _last(env: TextEnv, agent: int) -> str:
 
 
 def _commands(env: TextEnv, agent: int) -> str:
-    items = list(env.admissible(agent).values())
-    if env.mode == "decentralized":
-        items.append("say <message>")
-    return "Commands: " + "; ".join(items) + "."
+    texts = env.entries(agent)
+    say = "; say <message>" if env.mode == "decentralized" else ""
+    return env.cached(("commands", id(texts)), lambda: f"Commands: {'; '.join(texts)}{say}.")
 
 
 def agent(env: TextEnv, i: int) -> str:
