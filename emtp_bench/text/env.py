@@ -47,7 +47,7 @@ from emtp_bench.text import render
 from emtp_bench.text.commands import MESSAGE_LIMIT, Command, ParseError, command_text, parse
 from emtp_bench.text.memory import Memory
 from emtp_bench.text.names import room_names, type_word
-from emtp_bench.text.plans import Explore, GoTo, Plan, Single
+from emtp_bench.text.plans import Explore, GoTo, Plan, Single, Waiting
 from emtp_bench.text.tables import world_text
 from emtp_bench.text.views import FAR, cell_views
 
@@ -363,7 +363,7 @@ class TextEnv:
             assert plan is not None
             return plan
         if cmd.verb == "wait":
-            return Single("wait", Action(WAIT), "done: waited one step")
+            return Waiting("wait")
         if cmd.verb == "stop":
             return Single("stop", Action(STOP), "done: stopped")
         if cmd.verb == "explore":
@@ -450,7 +450,16 @@ class TextEnv:
         return self._finish(done)
 
     def _run(self) -> bool:
-        """Low-level joint steps until some command is over or the episode ends."""
+        """Low-level joint steps until some command is over or the episode ends; waits
+        end with the decision step."""
+        done = self._steps()
+        for i in range(self.n):
+            plan = self.plans[i]
+            if plan is not None and plan.filler:
+                self._end_plan(i)
+        return done
+
+    def _steps(self) -> bool:
         low = 0
         world = self.world
         while True:
@@ -464,7 +473,8 @@ class TextEnv:
                 if action is None:
                     finished.append(i)
                 joint[i] = action
-            if finished and low:
+            everyone_waits = all(p is None or p.filler for p in self.plans)
+            if low and (finished or everyone_waits):
                 for i, action in enumerate(joint):
                     if action is not None:
                         self.plans[i].hold(action)
@@ -517,6 +527,12 @@ class TextEnv:
         truncated = self.state.step >= self.episode.max_steps and not done
         stopped_all = all(a.stopped for a in self.state.agents)
         names = list(self.agents)
+        if done or truncated or stopped_all:
+            why = "the instruction is fulfilled" if done else "the episode is over"
+            for i in range(self.n):
+                if self.plans[i] is not None:
+                    self.results[i] = f"interrupted: {why}"
+                    self.plans[i] = None
         if self.mode == "centralized":
             end = done or truncated or stopped_all
             terms = {"planner": done or stopped_all}

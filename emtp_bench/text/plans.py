@@ -46,7 +46,10 @@ def failure_words(code: str | None) -> str:
 
 
 class Plan:
-    """A command in progress for agent ``agent`` (see the module docstring)."""
+    """A command in progress for agent ``agent`` (see the module docstring). A ``filler``
+    plan never ends a decision step by itself."""
+
+    filler = False
 
     def __init__(self, text: str):
         self.text = text
@@ -92,6 +95,25 @@ class Single(Plan):
         if self.action.code == WAIT:
             return env.sidestep(agent)
         return self.action
+
+
+class Waiting(Plan):
+    """``wait``: Wait (stepping aside when a teammate's walk wants the cell) until the
+    decision step ends because another agent's command is over, or for one step when
+    every agent waits."""
+
+    filler = True
+
+    def __init__(self, text: str):
+        super().__init__(text)
+        self.waited = 0
+
+    def _next(self, env, agent):
+        return env.sidestep(agent)
+
+    def observe(self, env, agent, action, code):
+        self.waited += 1
+        self.result = f"done: waited {self.waited} step{'s' if self.waited != 1 else ''}"
 
 
 class Walker:
