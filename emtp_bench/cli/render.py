@@ -39,8 +39,10 @@ def render_group() -> None:
 def scene_command(scene_id: str, scenes_path: Path, out: Path, dpi: int) -> None:
     """Draw scene SCENE_ID from above: rooms, walls, doors, receptacles and objects.
 
-    Example: emtp-bench render scene proc-kitchen-0-0003 --scenes out/default/scenes.parquet
-    --out kitchen.svg
+    \b
+    Example:
+      emtp-bench render scene proc-kitchen-0-0003 \\
+          --scenes out/default/scenes.parquet --out kitchen.svg
     """
     picture_format(out)
     (scene,) = read_scenes(scenes_path, [scene_id])
@@ -71,8 +73,10 @@ def episode_command(episode_id: str, split_dir: Path, out: Path, dpi: int) -> No
     """Draw episode EPISODE_ID: the instruction, answer and masked types, agent starts,
     targets, and the expert's path and interactions per agent.
 
-    Example: emtp-bench render episode proc-kitchen-0-0003/I-heat-Bread/m1/e0
-    --split out/default/test_unseen --out episode.png
+    \b
+    Example:
+      emtp-bench render episode proc-kitchen-0-0003/I-heat-Bread/m1/e0 \\
+          --split out/default/test_unseen --out episode.png
     """
     from emtp_bench.render.episode import render_episode
 
@@ -113,9 +117,11 @@ def rollout_command(
 ) -> None:
     """Draw a submission's rollout of one episode, one frame per joint step.
 
-    Example: emtp-bench render rollout --split out/default/test_unseen
-    --submission runs/random.jsonl --episode proc-kitchen-0-0003/I-heat-Bread/m1/e0
-    --out rollout.gif
+    \b
+    Example:
+      emtp-bench render rollout --split out/default/test_unseen \\
+          --submission runs/random.jsonl \\
+          --episode proc-kitchen-0-0003/I-heat-Bread/m1/e0 --out rollout.gif
     """
     from emtp_bench.render.rollout import render_rollout
 

@@ -11,12 +11,14 @@ or at ``max_steps``) and writes
 
 Each frame shows the agents where they stand, their paths so far, the interactions so far
 and every pickupable object where it is at that step (a carried one in its carrier's cell).
+The static picture is drawn once; each frame draws the moving parts over a copy of it.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +43,7 @@ from emtp_bench.scenes.model import GRID, Pose
 from emtp_bench.scoring.split import SplitData
 from emtp_bench.scoring.submission import decode_line
 from emtp_bench.sim.state import HELD, WorldState
-from emtp_bench.sim.world import World, anchor
+from emtp_bench.sim.world import World, anchor, displaced_objects
 
 ANIMATION_FORMATS = {".gif": "gif", ".mp4": "mp4"}
 HOLD_SECONDS = 1.0  # the last frame stays this long
@@ -50,22 +52,22 @@ TRANSPARENT = 255  # the palette index of "as in the previous frame"
 
 
 class SharedPaletteGifWriter(animation.PillowWriter):
-    """matplotlib's PillowWriter, storing each frame after the first as its change: every
-    frame is mapped to one palette (from the last frame, without dithering) and the
-    pixels equal to the previous frame's become transparent, which the GIF's compression
-    reduces to almost nothing."""
+    """matplotlib's PillowWriter, taking frames as RGBA arrays (:meth:`add_frame`) and
+    storing each frame after the first as its change: every frame is mapped to one
+    palette (from the last frame, without dithering) and the pixels equal to the previous
+    frame's become transparent, which the GIF's compression reduces to almost nothing."""
+
+    def add_frame(self, rgba: np.ndarray) -> None:
+        from PIL import Image
+
+        self._frames.append(Image.fromarray(np.ascontiguousarray(rgba[..., :3])))
 
     def finish(self) -> None:
         from PIL import Image
 
-        palette = (
-            self._frames[-1]
-            .convert("RGB")
-            .quantize(colors=GIF_COLOURS, method=Image.Quantize.MEDIANCUT)
-        )
+        palette = self._frames[-1].quantize(colors=GIF_COLOURS, method=Image.Quantize.MEDIANCUT)
         indexed = [
-            np.asarray(f.convert("RGB").quantize(palette=palette, dither=Image.Dither.NONE))
-            for f in self._frames
+            np.asarray(f.quantize(palette=palette, dither=Image.Dither.NONE)) for f in self._frames
         ]
         frames = []
         for n, pixels in enumerate(indexed):
@@ -85,6 +87,14 @@ class SharedPaletteGifWriter(animation.PillowWriter):
             transparency=TRANSPARENT,
             optimize=False,
         )
+
+
+class RawFrameFFMpegWriter(animation.FFMpegWriter):
+    """matplotlib's FFMpegWriter, taking frames as RGBA arrays (:meth:`add_frame`) of the
+    figure's size, piped to ffmpeg as raw RGBA (the writer's frame format)."""
+
+    def add_frame(self, rgba: np.ndarray) -> None:
+        self._proc.stdin.write(np.ascontiguousarray(rgba).tobytes())
 
 
 def submission_actions(path: Path, episode_id: str) -> list:
@@ -185,7 +195,7 @@ def render_rollout(
     if suffix == ".gif":
         writer = SharedPaletteGifWriter(fps=fps)
     else:
-        writer = animation.FFMpegWriter(fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"])
+        writer = RawFrameFFMpegWriter(fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"])
     return _write_frames(drawn, world, replayed, writer, out, dpi, title, fps)
 
 
@@ -204,7 +214,6 @@ def _write_frames(
     drawn, world: World, replayed: Trace, writer, out: Path, dpi: int, title: str, fps: int
 ) -> Path:
     """One frame per joint step (and the last held HOLD_SECONDS), written atomically."""
-    ax, layout = drawn.ax, drawn.layout
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=out.suffix, dir=out.parent)
@@ -212,16 +221,12 @@ def _write_frames(
         raise OutputError(f"cannot write {out}: {exc.strerror or exc}") from None
     os.close(fd)
     tmp = Path(tmp_name)
+    hold = max(1, int(round(HOLD_SECONDS * fps)))
     try:
         with writer.saving(drawn.fig, str(tmp), dpi):
-            hold = max(1, int(round(HOLD_SECONDS * fps)))
-            for step in range(replayed.steps + 1):
-                artists = _draw_step(ax, layout, drawn.lane, world, replayed, step)
-                drawn.title.set_text(f"{title} \u00b7 step {step}")
+            for step, rgba in enumerate(frames(drawn, world, replayed)):
                 for _ in range(hold if step == replayed.steps else 1):
-                    writer.grab_frame()
-                for artist in artists:
-                    artist.remove()
+                    writer.add_frame(rgba)
         publish_mode(tmp)
         os.replace(tmp, out)
     finally:
@@ -229,11 +234,53 @@ def _write_frames(
     return out
 
 
-def _draw_step(ax, layout, lane: float, world: World, replayed: Trace, step: int) -> list:
-    """The moving parts at joint step ``step``; returns the artists to remove after."""
+def frames(drawn, world: World, replayed: Trace) -> Iterator[np.ndarray]:
+    """The RGBA frame (H, W, 4) of each joint step 0 .. T of ``replayed``: the static
+    picture is drawn once, then each step's moving parts are drawn over a copy of it."""
+    ax, layout = drawn.ax, drawn.layout
+    moving = set().union(*(displaced_objects(state) for state in replayed.states))
+    objects = world.scene.objects
+    still = [
+        (objects[k], x, z)
+        for k, x, z in object_places(world, replayed.states[0])
+        if k not in moving
+    ]
+    draw_pickupables(ax, layout, still)  # under the labels, in the one full drawing
+    canvas = drawn.fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(drawn.fig.bbox)
+    for step in range(replayed.steps + 1):
+        canvas.restore_region(background)
+        artists = _draw_step(ax, layout, drawn.lane, world, replayed, step, moving)
+        artists.append(
+            ax.text(
+                0.01,
+                0.99,
+                f"step {step} of {replayed.steps}",
+                transform=ax.transAxes,
+                ha="left",
+                va="top",
+                zorder=20,
+                fontsize=layout.font * 1.2,
+                fontweight="bold",
+                bbox={"boxstyle": "round,pad=0.25", "facecolor": "white", "alpha": 0.9},
+            )
+        )
+        for artist in sorted(artists, key=lambda a: a.get_zorder()):
+            ax.draw_artist(artist)
+        yield np.asarray(canvas.buffer_rgba()).copy()
+        for artist in artists:
+            artist.remove()
+
+
+def _draw_step(
+    ax, layout, lane: float, world: World, replayed: Trace, step: int, moving: set[int]
+) -> list:
+    """The moving parts at joint step ``step`` (``moving``: the objects that move at some
+    step); returns the artists to remove after."""
     state = replayed.states[step]
     objects = world.scene.objects
-    places = [(objects[k], x, z) for k, x, z in object_places(world, state)]
+    places = [(objects[k], x, z) for k, x, z in object_places(world, state) if k in moving]
     artists, _obstacles = draw_pickupables(ax, layout, places)
     for agent in state.agents:  # what an agent carries, drawn on top of its arrow
         if agent.held >= 0:
