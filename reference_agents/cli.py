@@ -5,7 +5,8 @@
 * ``suite --split DIR --runs DIR [--agents A,B] [--workers N] [--limit K]``: every listed
   agent (or those named) into ``DIR/<agent>.jsonl``;
 * ``report --split DIR --runs DIR [--out FILE] [--chart FILE]``: Tables III and IV as
-  Markdown (printed and written to ``report.md``) and a bar chart (``report.png``).
+  Markdown (printed and written to ``report.md``) and a bar chart (``report.png``);
+* ``learn ...``: training data and the learned planner (:mod:`reference_agents.learned.cli`).
 """
 
 from __future__ import annotations
@@ -101,6 +102,7 @@ def parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="agent names").set_defaults(func=_list)
+    sub.add_parser("learn", help="training data and the learned planner (learn --help)")
 
     def common(q: argparse.ArgumentParser) -> None:
         q.add_argument("--split", required=True, help="a built split directory")
@@ -132,6 +134,11 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["learn"]:
+        from reference_agents.learned.cli import main as learn_main
+
+        learn_main(argv[1:])
     args = parser().parse_args(argv)
     try:
         args.func(args)

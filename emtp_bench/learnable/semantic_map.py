@@ -82,10 +82,20 @@ class SightTable:
         return int((i - self.origin[0]) * self.width + j - self.origin[1])
 
 
-@functools.lru_cache(maxsize=32)
+_TABLES: dict[tuple[str, bytes], SightTable] = {}
+_MAX_TABLES = 32
+
+
 def sight_table(scene: Scene) -> SightTable:
-    """The :class:`SightTable` of a scene (scenes compare by identity; one per world)."""
-    return SightTable(scene)
+    """The :class:`SightTable` of a scene, shared by its masked and scattered variants
+    (they keep its cells and footprint)."""
+    key = (scene.scene_id, scene.footprint.tobytes() + scene.cells.tobytes())
+    table = _TABLES.get(key)
+    if table is None:
+        if len(_TABLES) >= _MAX_TABLES:
+            _TABLES.pop(next(iter(_TABLES)))
+        table = _TABLES[key] = SightTable(scene)
+    return table
 
 
 @functools.lru_cache(maxsize=4)
