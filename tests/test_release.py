@@ -323,3 +323,11 @@ def test_report_scores_public_runs_against_the_key(dataset, released, tmp_path):
     scores = load_scores(public / "test_unseen", runs, answers)
     assert scores["expert"]["overall"]["SR"] == 1.0
     assert load_scores(public / "test_unseen", runs, answers) == scores  # cached
+
+
+def test_audit_refuses_a_release_in_one_line(released):
+    public, _ = released
+    result = invoke("audit", public)
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    assert "a release withholds the answers the audit measures" in result.output

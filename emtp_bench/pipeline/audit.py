@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from emtp_bench.errors import InputError
 from emtp_bench.io.manifest import Manifest
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.pipeline.recipe import SPLIT_NAMES
@@ -131,6 +132,10 @@ def audit_split(
 def audit(dataset: Path) -> Audit:
     """Audit a built dataset directory (``out/<recipe>``)."""
     dataset = Path(dataset)
+    if Manifest.read(dataset).kind == "release":
+        raise InputError(
+            dataset, None, "a full build (a release withholds the answers the audit measures)"
+        )
     kb = KnowledgeBase.load(dataset / "kb")
     scenes = read_scenes(dataset / "scenes.parquet")
     assignment = json.loads((dataset / "splits.json").read_text(encoding="utf-8"))
