@@ -2,16 +2,20 @@
 
 Usage: python benchmarks/score.py --split out/default/test_unseen [--steps 20000]
 
-Prints agent actions replayed per second by the scorer (the expert submission of the
-split, validated and replayed), raw transition throughput, env steps per second with
-observations for 3 agents, and MiniGrid-Empty-8x8-v0 steps per second (needs the
-``bench`` extra: pip install -e ".[bench]").
+Prints, for the expert and a random navigation submission of the split, the agent actions
+the scorer validates and replays per second end to end (reading the split included), by
+wall time and by CPU time of this process, and the peak memory; then the replay alone
+(fast path and the plain transition fold) on the same parsed actions, raw transition
+throughput, env steps per second with observations for 3 agents, and
+MiniGrid-Empty-8x8-v0 steps per second (needs the ``bench`` extra:
+pip install -e ".[bench]"). On a shared machine the CPU figures are the ones to compare.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -23,7 +27,9 @@ from emtp_bench.io.parquet import read_table
 from emtp_bench.records.episode import DemonstrationRow
 from emtp_bench.scoring.score import score
 from emtp_bench.scoring.split import SplitData
+from emtp_bench.scoring.submission import parse_actions
 from emtp_bench.sim.actions import Action
+from emtp_bench.sim.episode import replay, replay_reference
 from emtp_bench.sim.transition import transition
 
 
@@ -100,10 +106,36 @@ def random_submission(split: SplitData, out: Path, seed: int = 0) -> int:
     return actions
 
 
-def timed_score(split_dir: Path, sub: Path, tmp: Path) -> tuple[float, dict]:
-    start = time.perf_counter()
+def timed_score(split_dir: Path, sub: Path, tmp: Path) -> tuple[float, float, dict]:
+    """(wall s, CPU s, overall scores) of one end-to-end scoring run."""
+    start, cpu = time.perf_counter(), time.process_time()
     report = score(split_dir, sub, tmp / "out")
-    return time.perf_counter() - start, report.scores["overall"]
+    return time.perf_counter() - start, time.process_time() - cpu, report.scores["overall"]
+
+
+def replay_rates(split_dir: Path, sub: Path) -> tuple[float, float, int]:
+    """CPU agent actions/s of :func:`replay` and :func:`replay_reference` over the parsed
+    lines of ``sub`` (worlds compiled and lines parsed beforehand), and the action count."""
+    split = SplitData(split_dir)
+    episodes = []
+    for line in sub.read_text().splitlines():
+        body = json.loads(line)
+        info = split.episodes[body["episode_id"]]
+        world = split.world_of(info)
+        joint, _ = parse_actions(body, world, info.n_agents, info.submission_max_steps)
+        episodes.append((world, info, joint))
+    actions = sum(1 for _w, _i, joint in episodes for j in joint for a in j if a is not None)
+    rates = []
+    for fold in (replay, replay_reference):
+        cpu = time.process_time()
+        for world, info, joint in episodes:
+            fold(world, info.starts, joint, info.goal, info.max_steps, info.lenient_goal)
+        rates.append(actions / max(time.process_time() - cpu, 1e-9))
+    return rates[0], rates[1], actions
+
+
+def peak_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def main() -> None:
@@ -117,11 +149,17 @@ def main() -> None:
         for label, make in (("expert", expert_submission), ("random", None)):
             sub = tmp / f"{label}.jsonl"
             actions = make(args.split, sub) if make else random_submission(split, sub)
-            wall, overall = timed_score(args.split, sub, tmp)
+            wall, cpu, overall = timed_score(args.split, sub, tmp)
             print(
                 f"scorer, {label} submission: {overall['episodes']} episodes, {actions:,} agent "
-                f"actions in {wall:.2f} s = {actions / wall:,.0f} agent actions/s "
-                f"(validation + replay); SR {overall['SR']:.3f}"
+                f"actions; {cpu:.2f} CPU-s = {actions / cpu:,.0f} agent actions/CPU-s, "
+                f"{wall:.2f} s wall = {actions / wall:,.0f}/s (end to end); "
+                f"SR {overall['SR']:.3f}; peak RSS {peak_rss_mib():.0f} MiB"
+            )
+            fast, full, replayed = replay_rates(args.split, sub)
+            print(
+                f"  replay alone ({replayed:,} actions): fast path {fast:,.0f} agent "
+                f"actions/CPU-s, transition fold {full:,.0f} ({fast / full:.1f}x)"
             )
     rate = transition_rate(split, args.steps)
     print(f"transition: {rate:,.0f} agent actions/s (3 agents, navigation)")

@@ -39,3 +39,16 @@ def tree_digest(root: Path) -> dict[str, str]:
         for p in sorted(Path(root).rglob("*"))
         if p.is_file()
     }
+
+
+_RECIPE_BUILDS: dict[str, tuple[Path, BuildReport]] = {}
+
+
+def recipe_build(factory: pytest.TempPathFactory, name: str) -> tuple[Path, BuildReport]:
+    """(OUT/<name>, report) of a build of recipes/<name>.yaml (two workers), built once
+    per test session; ``tiny_build`` is the cheap one most tests use."""
+    if name not in _RECIPE_BUILDS:
+        out = factory.mktemp(f"recipe-{name}")
+        report = build(load_recipe(REPO / "recipes" / f"{name}.yaml"), out, workers=2)
+        _RECIPE_BUILDS[name] = (out / name, report)
+    return _RECIPE_BUILDS[name]

@@ -18,13 +18,8 @@ from emtp_bench.scoring.intervals import cluster_bootstrap_many
 from emtp_bench.scoring.metrics import BUDGETS, balance, budget_label, mean, spl, within_budget
 from emtp_bench.scoring.report import markdown_table
 from emtp_bench.scoring.split import EpisodeInfo, SplitData
-from emtp_bench.scoring.submission import (
-    SubmissionError,
-    parse_actions,
-    read_episode_line,
-    validate,
-)
-from emtp_bench.sim.actions import MalformedActionError
+from emtp_bench.scoring.submission import SubmissionError, validate
+from emtp_bench.sim.actions import Action, MalformedActionError
 from emtp_bench.sim.episode import replay
 
 Progress = Callable[[str, int, int], None]
@@ -50,9 +45,8 @@ def _failure(base: dict, submitted: bool, reason: str, detail: str) -> ResultRow
     )
 
 
-def score_episode(split: SplitData, info: EpisodeInfo, body: dict | None) -> ResultRow:
-    """Replay one episode's submitted actions (or record it missing)."""
-    base = dict(
+def _base(info: EpisodeInfo) -> dict:
+    return dict(
         episode_id=info.episode_id,
         task_id=info.task_id,
         setting=info.setting,
@@ -60,15 +54,22 @@ def score_episode(split: SplitData, info: EpisodeInfo, body: dict | None) -> Res
         mask_level=info.mask_level,
         expert_steps=info.expert_steps,
     )
-    if body is None:
-        return _failure(
-            base, submitted=False, reason="missing", detail="episode not in the submission"
-        )
+
+
+def missing_row(info: EpisodeInfo) -> ResultRow:
+    """The result of an episode the submission does not hold."""
+    return _failure(
+        _base(info), submitted=False, reason="missing", detail="episode not in the submission"
+    )
+
+
+def score_parsed(
+    split: SplitData, info: EpisodeInfo, joint_actions: list[tuple[Action | None, ...]]
+) -> ResultRow:
+    """Replay one episode's parsed joint actions (:func:`parse_actions`'s)."""
+    base = _base(info)
     world = split.world_of(info)
-    joint_actions, problems = parse_actions(body, world, info.n_agents, info.submission_max_steps)
     try:
-        if problems:
-            raise MalformedActionError("; ".join(problems))
         result = replay(
             world, info.starts, joint_actions, info.goal, info.max_steps, info.lenient_goal
         )
@@ -161,18 +162,27 @@ def score(
         raise InputError(
             split_dir, None, "a full split, or its release's answer key (--answers PRIVATE_FILE)"
         )
-    checked = validate(Path(submission), split)
+    total = len(split.episodes)
+    replayed: dict[str, ResultRow] = {}
+
+    def replay_line(episode_id: str, joint_actions) -> None:
+        replayed[episode_id] = score_parsed(split, split.episodes[episode_id], joint_actions)
+        if progress:
+            progress("replay", 1, total)
+
+    # each line is parsed once, in validation, and replayed at once; no report is made
+    # unless the whole submission is valid
+    checked = validate(Path(submission), split, replay_line)
     if checked.problems:
         raise SubmissionError(Path(submission), checked.problems)
     rows = []
-    total = len(split.episodes)
     for episode_id in split.scoring_order():
-        info = split.episodes[episode_id]
-        located = checked.offsets.get(episode_id)
-        body = read_episode_line(Path(submission), located[0]) if located else None
-        rows.append(score_episode(split, info, body))
-        if progress:
-            progress("replay", 1, total)
+        row = replayed.get(episode_id)
+        if row is None:
+            row = missing_row(split.episodes[episode_id])
+            if progress:
+                progress("replay", 1, total)
+        rows.append(row)
     missing = sorted(r.episode_id for r in rows if not r.submitted)
     scores = {
         "overall": aggregate(rows),

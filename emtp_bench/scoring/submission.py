@@ -15,7 +15,7 @@ submission without problems is replayed.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -27,6 +27,7 @@ from emtp_bench.sim.actions import STOP, Action, MalformedActionError, parse_act
 MAX_LINE_BYTES = 1 << 20  # 1 MiB per episode line
 MAX_PROBLEMS_SHOWN = 50
 ALLOWED_KEYS = frozenset({"episode_id", "actions", "predicted_receptacles", "allocation"})
+OnValid = Callable[[str, list[tuple[Action | None, ...]]], None]
 
 
 class SubmissionError(EmtpError):
@@ -99,14 +100,26 @@ def parse_actions(
         problems.append(f"{len(steps)} joint steps, more than the episode's max_steps {max_steps}")
         return [], problems
     stopped = [False] * n_agents
+    anyone_stopped = False
     joint_actions = []
     cache: dict[str, Action] = world.parsed_actions
+    joints: dict[tuple, tuple[Action, ...]] = world.parsed_joints
     if len(cache) > 100_000:
         cache.clear()
+    if len(joints) > 100_000:
+        joints.clear()
     for t, joint in enumerate(steps):
         if not isinstance(joint, list) or len(joint) != n_agents:
             problems.append(f"step {t}: expected a list of {n_agents} actions (one per agent)")
             return [], problems
+        if not anyone_stopped:  # a joint action seen before, with no null and no Stop
+            try:
+                known = joints.get(tuple(joint))
+            except TypeError:  # an unhashable entry: the checks below name it
+                known = None
+            if known is not None:
+                joint_actions.append(known)
+                continue
         parsed: list[Action | None] = []
         for agent, text in enumerate(joint):
             if text is None:
@@ -129,7 +142,12 @@ def parse_actions(
             if action.code == STOP:
                 stopped[agent] = True
             parsed.append(action)
-        joint_actions.append(tuple(parsed))
+        row = tuple(parsed)
+        if not anyone_stopped:
+            anyone_stopped = any(stopped)
+            if not anyone_stopped:
+                joints[tuple(joint)] = row
+        joint_actions.append(row)
     return joint_actions, problems
 
 
@@ -167,8 +185,11 @@ def _check_diagnostics(body: dict, n_agents: int) -> list[str]:
     return problems
 
 
-def validate(path: Path, split) -> ValidatedSubmission:
-    """Check every line of the submission at ``path`` against ``split`` (a SplitData)."""
+def validate(path: Path, split, on_valid: OnValid | None = None) -> ValidatedSubmission:
+    """Check every line of the submission at ``path`` against ``split`` (a SplitData).
+
+    ``on_valid(episode_id, joint_actions)`` is called with the parsed actions of each line
+    without problems, as it is read, so a scorer can replay a line parsed only once."""
     path = Path(path)
     result = ValidatedSubmission(path)
     if not path.is_file():
@@ -219,7 +240,7 @@ def validate(path: Path, split) -> ValidatedSubmission:
                 result.problems.append(f"{where}: 'actions' must be a list of joint actions")
                 continue
             problems = _check_diagnostics(body, info.n_agents)
-            _, action_problems = parse_actions(
+            joint_actions, action_problems = parse_actions(
                 body, split.world_of(info), info.n_agents, info.submission_max_steps
             )
             problems.extend(action_problems)
@@ -227,6 +248,8 @@ def validate(path: Path, split) -> ValidatedSubmission:
                 result.problems.extend(f"{where}: {p}" for p in problems)
                 continue
             result.offsets[episode_id] = (offset, number)
+            if on_valid is not None:
+                on_valid(episode_id, joint_actions)
     return result
 
 

@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 import functools
+import weakref
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
 import numpy as np
 
 from emtp_bench.errors import EmtpError
-from emtp_bench.nav.grid import HEADINGS_DEG
-from emtp_bench.scenes.model import Scene
+from emtp_bench.nav.grid import HEADINGS_DEG, NavGrid
+from emtp_bench.scenes.model import ObjectInstance, Scene
 from emtp_bench.scenes.scatter import Move, scatter
 from emtp_bench.sim.rules import Rules
 from emtp_bench.sim.state import FLOOR, HELD, AgentState, WorldState
 
 NO_POSES: frozenset[int] = frozenset()
+_HEADING_INDEX = {h: n for n, h in enumerate(HEADINGS_DEG)}
 _MAX_DEPTH = 32
 
 
@@ -110,6 +112,52 @@ def _walk_to_anchor(state: WorldState, k: int) -> int | None:
     return node
 
 
+class NavTables:
+    """A grid's successor tables and cells as Python lists, made once per grid and shared
+    by every world of its scene (masked, scattered or not; removal keeps the cells)."""
+
+    def __init__(self, grid: NavGrid):
+        succ = grid.succ
+        self.ahead: list[int] = succ[:, 0].tolist()
+        self.left: list[int] = succ[:, 1].tolist()
+        self.right: list[int] = succ[:, 2].tolist()
+        self.cells: list[tuple[int, int]] = [(int(i), int(j)) for i, j in grid.cells.tolist()]
+        self.cell_of: dict[tuple[int, int], int] = {c: k for k, c in enumerate(self.cells)}
+
+        self._poses: dict[int, tuple[ObjectInstance, frozenset[int]]] = {}
+
+    @functools.cached_property
+    def ahead_source(self) -> dict[int, int]:
+        return {v: s for s, v in enumerate(self.ahead) if v >= 0}
+
+    def poses_of(self, obj: ObjectInstance) -> frozenset[int]:
+        """State ids of ``obj``'s interaction poses on navigable cells, computed once per
+        instance (every masked world of a scene holds the same instances)."""
+        known = self._poses.get(id(obj))
+        if known is not None and known[0] is obj:
+            return known[1]
+        ids = set()
+        for p in obj.poses:
+            cell = self.cell_of.get((p.i, p.j))
+            if cell is not None:
+                ids.add(cell * 4 + _HEADING_INDEX[p.heading])
+        poses = frozenset(ids)
+        self._poses[id(obj)] = (obj, poses)
+        return poses
+
+
+_NAV_TABLES: weakref.WeakKeyDictionary[NavGrid, NavTables] = weakref.WeakKeyDictionary()
+
+
+def nav_tables(grid: NavGrid) -> NavTables:
+    """The shared :class:`NavTables` of ``grid`` (kept while the grid lives, never pickled
+    with it)."""
+    tables = _NAV_TABLES.get(grid)
+    if tables is None:
+        tables = _NAV_TABLES[grid] = NavTables(grid)
+    return tables
+
+
 class World:
     """Static facts of one scene for the simulator.
 
@@ -138,34 +186,32 @@ class World:
         self.grid = grid
         #: action text -> parsed action, for this world's object ids (filled by parsers)
         self.parsed_actions: dict = {}
+        #: joint action texts (a tuple, no null and no Stop) -> parsed joint action
+        self.parsed_joints: dict = {}
         self.n_states = grid.n_states
-        succ = grid.succ
-        self.ahead: list[int] = succ[:, 0].tolist()
-        self.left: list[int] = succ[:, 1].tolist()
-        self.right: list[int] = succ[:, 2].tolist()
-        self.ahead_source: dict[int, int] = {v: s for s, v in enumerate(self.ahead) if v >= 0}
+        tables = nav_tables(grid)
+        self._tables = tables
+        self.ahead: list[int] = tables.ahead
+        self.left: list[int] = tables.left
+        self.right: list[int] = tables.right
         objects = scene.objects
         self.object_ids: tuple[str, ...] = tuple(o.object_id for o in objects)
         self.object_index: dict[str, int] = {oid: k for k, oid in enumerate(self.object_ids)}
         self.types: tuple[str, ...] = tuple(o.type for o in objects)
         self.pickupable: tuple[bool, ...] = tuple(o.pickupable for o in objects)
         self.receptacle: tuple[bool, ...] = tuple(o.receptacle for o in objects)
-        self._cells: list[tuple[int, int]] = [(int(i), int(j)) for i, j in grid.cells.tolist()]
-        cell_of = {c: k for k, c in enumerate(self._cells)}
+        self._cells: list[tuple[int, int]] = tables.cells
+        cell_of = tables.cell_of
         self._cell_of = cell_of
-        heading_of = {h: n for n, h in enumerate(HEADINGS_DEG)}
-        poses = []
-        for o in objects:
-            ids = set()
-            for p in o.poses:
-                cell = cell_of.get((p.i, p.j))
-                if cell is not None:
-                    ids.add(cell * 4 + heading_of[p.heading])
-            poses.append(frozenset(ids))
-        self.poses: tuple[frozenset[int], ...] = tuple(poses)
+        self.poses: tuple[frozenset[int], ...] = tuple(tables.poses_of(o) for o in objects)
         self.initial_parent: tuple[int, ...] = tuple(
             self.object_index.get(o.parent, FLOOR) if o.parent else FLOOR for o in objects
         )
+
+    @property
+    def ahead_source(self) -> dict[int, int]:
+        """``{ahead[s]: s}``: the state a MoveAhead into each state comes from."""
+        return self._tables.ahead_source
 
     def decode(self, state: int) -> tuple[int, int, int]:
         """(i, j, heading degrees) of navigation state ``state``."""
