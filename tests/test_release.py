@@ -331,3 +331,22 @@ def test_audit_refuses_a_release_in_one_line(released):
     assert result.exit_code == 2
     assert "Traceback" not in result.output
     assert "a release withholds the answers the audit measures" in result.output
+
+
+def test_instructions_say_nothing_of_the_mask(released):
+    """Stops: telling the mask level from the public instruction (it is the same at every
+    level of a task)."""
+    public, answers = released
+    key = key_frame(answers)
+    texts = {}
+    for split in WITHHELD:
+        frame = pd.read_parquet(public / split / "episodes.parquet")
+        texts.update(dict(zip(frame["episode_id"], frame["instruction"], strict=True)))
+    by_task: dict[str, set[str]] = {}
+    levels: dict[str, set[int]] = {}
+    for row in key.itertuples():
+        task = row.task_id.rsplit("/m", 1)[0]
+        by_task.setdefault(task, set()).add(texts[row.episode_id])
+        levels.setdefault(task, set()).add(row.mask_level)
+    assert any(len(v) > 1 for v in levels.values())  # some task appears at several levels
+    assert all(len(v) == 1 for v in by_task.values())
