@@ -75,10 +75,6 @@ class SightGrid:
         out[inside] = self.open[idx[:, 0], idx[:, 1]]
         return out
 
-    def open_at(self, points_xz: np.ndarray) -> np.ndarray:
-        """For points in metres ``(..., 2)``: True where the nearest cell is inside a room."""
-        return self.open_cells(np.rint(np.asarray(points_xz) / GRID).astype(np.int64))
-
 
 def clear_sight(sight: SightGrid, start_cells: np.ndarray, targets_um: np.ndarray) -> np.ndarray:
     """(n,) bool: the line from each start cell's centre to its target is not blocked.
