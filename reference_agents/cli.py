@@ -23,15 +23,18 @@ from reference_agents.registry import LISTED, describe, parse_agent
 def _run(args: argparse.Namespace) -> None:
     from reference_agents.runner import run_split
 
-    summary = run_split(
-        args.split,
-        args.agent,
-        args.out,
-        workers=args.workers,
-        limit=args.limit,
-        reader=args.reader,
-        progress=not args.quiet,
-    )
+    if args.agent == "learned" or args.model:
+        summary = _run_learned(args)
+    else:
+        summary = run_split(
+            args.split,
+            args.agent,
+            args.out,
+            workers=args.workers,
+            limit=args.limit,
+            reader=args.reader,
+            progress=not args.quiet,
+        )
     print(
         f"{summary.agent}: {summary.episodes} episodes in {summary.seconds:.1f} s "
         f"({summary.episodes_per_second:.1f} episodes/s) -> {summary.out}"
@@ -42,6 +45,18 @@ def _run(args: argparse.Namespace) -> None:
         report = score(Path(args.split), summary.out, Path(args.score))
         o = report.scores["overall"]
         print(f"SR {100 * o['SR']:.1f}  SPL {100 * o['SPL']:.1f}  (scores in {args.score})")
+
+
+def _run_learned(args: argparse.Namespace):
+    if args.agent != "learned" or not args.model:
+        raise EmtpError("--agent learned and --model MODEL_DIR go together")
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        raise EmtpError("--agent learned needs PyTorch: pip install 'emtp-bench[learn]'") from None
+    from reference_agents.learned.run import run_learned
+
+    return run_learned(args.split, args.model, args.out, limit=args.limit, progress=not args.quiet)
 
 
 def _suite(args: argparse.Namespace) -> None:
@@ -115,6 +130,7 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--agent", required=True)
     run.add_argument("--out", required=True, help="submission JSONL to write")
     run.add_argument("--score", default=None, help="also score into this directory")
+    run.add_argument("--model", default=None, help="--agent learned: a 'learn train' directory")
     common(run)
     run.set_defaults(func=_run)
 

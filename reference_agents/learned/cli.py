@@ -1,7 +1,10 @@
 """``emtp-agents learn``: export training samples (and, with the ``learn`` extra, train).
 
 * ``learn export --split DIR --out DIR [--shard-size N] [--limit K] [--quiet]``: sub-goal
-  samples of every expert demonstration of a split (:mod:`reference_agents.learned.export`).
+  samples of every expert demonstration of a split (:mod:`reference_agents.learned.export`);
+* ``learn train --data DIR --out MODEL_DIR [--valid DIR] [--epochs N] [--seed S]``: the
+  learned planner on the Easy samples (:mod:`reference_agents.learned.train`; needs the
+  ``learn`` extra, PyTorch).
 """
 
 from __future__ import annotations
@@ -41,6 +44,44 @@ def export_command(split_dir: str, out: str, shard_size: int, limit: int | None,
         f"{s.samples} samples of {s.episodes} episodes in {s.shards} shards, "
         f"{s.seconds:.1f} s ({s.samples_per_second:.0f} samples/s); re-executed sub-goals "
         f"reach the goal within L in {s.reached}/{s.episodes} -> {s.out}"
+    )
+
+
+@learn.command(name="train")
+@click.option("--data", "data_dir", required=True, help="samples from 'learn export' (train)")
+@click.option("--out", required=True, help="model directory to write")
+@click.option("--valid", "valid_dir", default=None, help="samples of valid_unseen to evaluate")
+@click.option("--epochs", default=10, show_default=True, type=int)
+@click.option("--pretrain-epochs", default=2, show_default=True, type=int, help="encoder only")
+@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--quiet", is_flag=True, help="no progress")
+def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, quiet):
+    """Train the learned planner on exported samples (Easy episodes only)."""
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        _fail(EmtpError("learn train needs PyTorch: pip install 'emtp-bench[learn]'"))
+    from reference_agents.learned.train import train
+
+    try:
+        record = train(
+            data_dir,
+            out,
+            epochs=epochs,
+            seed=seed,
+            valid_dir=valid_dir,
+            pretrain_epochs=pretrain_epochs,
+            progress=not quiet,
+        )
+    except EmtpError as exc:
+        _fail(exc)
+    last = record["history"][-1]
+    valid = last.get("valid") or {}
+    extra = "".join(f", valid {k} {v:.3f}" for k, v in valid.items() if isinstance(v, float))
+    click.echo(
+        f"trained {record['parameters']} parameters on {record['train_samples']} samples in "
+        f"{record['seconds']:.1f} s ({record['samples_per_second']} samples/s); "
+        f"loss {last['total']:.3f}{extra} -> {out}"
     )
 
 

@@ -1,0 +1,171 @@
+"""The learned planner (PyTorch, the ``learn`` extra): a model overfits one batch, training
+is deterministic for a seed, and a tiny train-then-run gives a valid submission. The core
+package never imports torch. Under CI (``CI`` set) a missing torch fails instead of
+skipping."""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from tiny_build import tiny_build
+
+if os.environ.get("CI"):
+    import torch
+else:
+    torch = pytest.importorskip("torch")
+
+from emtp_bench.scoring.split import SplitData  # noqa: E402
+from emtp_bench.scoring.submission import validate  # noqa: E402
+from reference_agents.cli import main as agents_main  # noqa: E402
+from reference_agents.learned.agent import allocate, decompose  # noqa: E402
+from reference_agents.learned.data import SampleSet  # noqa: E402
+from reference_agents.learned.export import export_split  # noqa: E402
+from reference_agents.learned.model import Planner  # noqa: E402
+from reference_agents.learned.train import Groups, losses, seed_everything, train  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    return tiny_build(tmp_path_factory)[0]
+
+
+@pytest.fixture(scope="module")
+def samples(dataset, tmp_path_factory):
+    out = tmp_path_factory.mktemp("learn-samples")
+    export_split(dataset / "train", out / "train", progress=False)
+    export_split(dataset / "valid_unseen", out / "valid", progress=False)
+    return out
+
+
+def test_the_core_package_never_imports_torch():
+    for path in (ROOT / "emtp_bench").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            assert not any(n.split(".")[0] == "torch" for n in names), path
+
+
+def test_a_model_overfits_one_batch(samples):
+    groups = Groups.of(SampleSet(samples / "train"), "easy")
+    seed_everything(0)
+    model = Planner()
+    batch = groups.batch(np.arange(min(8, len(groups))))
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    first = None
+    for _ in range(150):
+        total = losses(model, batch)["total"]
+        first = float(total.detach()) if first is None else first
+        optimiser.zero_grad()
+        total.backward()
+        optimiser.step()
+    assert float(losses(model, batch)["total"]) < first / 10
+
+
+def test_training_is_deterministic_for_a_seed(samples, tmp_path):
+    records = []
+    for name in ("a", "b", "c"):
+        seed = 1 if name == "c" else 0
+        train(
+            samples / "train",
+            tmp_path / name,
+            epochs=1,
+            pretrain_epochs=1,
+            seed=seed,
+            progress=False,
+        )
+        records.append((tmp_path / name / "model.pt").read_bytes())
+    assert records[0] == records[1]
+    assert records[0] != records[2]
+    config = json.loads((tmp_path / "a" / "config.json").read_text())
+    assert config["loss_weights"] == {
+        "alpha": 1.0,
+        "beta": 1.0,
+        "lambda": 0.1,
+        "gamma": 1.0,
+        "delta": 1.0,
+        "theta": 1.0,
+        "phi": 1.0,
+    }
+    assert config["data_manifest_sha256"] == SampleSet(samples / "train").sha256
+    assert config["train_setting"] == "easy"
+
+
+def test_decomposition_and_allocation():
+    # Type III, clean (action 3) object 7, explicit receptacle 9, predicted receptacle 5
+    chains = decompose(np.array([3, 3, 7, 0, 0, 0, 0, 9]), [5, 0, 0, 0, 0])
+    assert chains == [[(1, 7, 0), (5, 7, 5), (2, 7, 9)]]
+    queues = allocate(np.array([[5.0, 1.0, 9.0, 2.0], [1.0, 8.0, 9.0, 3.0]]))
+    assert sorted(c for q in queues for c in q) == [0, 1, 2, 3]  # every chain has an agent
+    assert queues[0][0] == 1 and queues[1][0] == 0
+
+
+def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
+    dataset, samples, tmp_path, capsys
+):
+    model_dir = tmp_path / "model"
+    with pytest.raises(SystemExit) as done:
+        agents_main(
+            [
+                "learn",
+                "train",
+                "--data",
+                str(samples / "train"),
+                "--valid",
+                str(samples / "valid"),
+                "--out",
+                str(model_dir),
+                "--epochs",
+                "2",
+                "--pretrain-epochs",
+                "1",
+                "--quiet",
+            ]
+        )
+    assert done.value.code == 0
+    assert "valid receptacle_accuracy" in capsys.readouterr().out
+    out = tmp_path / "learned.jsonl"
+    agents_main(
+        [
+            "run",
+            "--agent",
+            "learned",
+            "--model",
+            str(model_dir),
+            "--split",
+            str(dataset / "test_unseen"),
+            "--out",
+            str(out),
+            "--limit",
+            "6",
+            "--quiet",
+        ]
+    )
+    checked = validate(out, SplitData(dataset / "test_unseen"))
+    assert checked.problems == []
+    assert len(out.read_text().splitlines()) == 6
+    with pytest.raises(SystemExit) as failed:
+        agents_main(
+            [
+                "run",
+                "--agent",
+                "learned",
+                "--model",
+                str(tmp_path / "none"),
+                "--split",
+                str(dataset / "test_unseen"),
+                "--out",
+                str(out),
+            ]
+        )
+    assert failed.value.code != 0
+    assert "expected model.pt and config.json" in capsys.readouterr().err
