@@ -68,7 +68,7 @@ def test_a_model_overfits_one_batch(samples):
         optimiser.zero_grad()
         total.backward()
         optimiser.step()
-    assert float(losses(model, batch)["total"]) < first / 10
+    assert float(losses(model, batch)["total"].detach()) < first / 10
 
 
 def test_training_is_deterministic_for_a_seed(samples, tmp_path):
