@@ -350,3 +350,20 @@ def test_instructions_say_nothing_of_the_mask(released):
         levels.setdefault(task, set()).add(row.mask_level)
     assert any(len(v) > 1 for v in levels.values())  # some task appears at several levels
     assert all(len(v) == 1 for v in by_task.values())
+
+
+def test_runs_to_the_public_limit_are_replayed_to_each_episodes_own(released, tmp_path):
+    """A random run on the public split lasts the split's largest step limit; the scorer
+    accepts it and stops each replay at the episode's own limit from the key."""
+    public, answers = released
+    out = tmp_path / "random.jsonl"
+    run_split(public / "test_unseen", "random", out, limit=3, progress=False)
+    limit = int(pd.read_parquet(public / "test_unseen" / "episodes.parquet")["max_steps"].max())
+    lengths = [len(json.loads(line)["actions"]) for line in out.read_text().splitlines()]
+    own = key_frame(answers).set_index("episode_id")["max_steps"]
+    report = score(public / "test_unseen", out, answers=answers)
+    replayed = [r for r in report.rows if r.submitted]
+    assert len(replayed) == 3 and all(r.reason != "malformed" for r in replayed)
+    assert max(lengths) == limit > min(own[r.episode_id] for r in replayed)
+    for r in replayed:
+        assert r.steps <= own[r.episode_id]
