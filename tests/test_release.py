@@ -8,6 +8,7 @@ episode has.
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -367,3 +368,16 @@ def test_runs_to_the_public_limit_are_replayed_to_each_episodes_own(released, tm
     assert max(lengths) == limit > min(own[r.episode_id] for r in replayed)
     for r in replayed:
         assert r.steps <= own[r.episode_id]
+
+
+def test_validate_names_a_public_episode_whose_scene_is_missing(released, tmp_path):
+    public, _ = released
+    copy = Path(shutil.copytree(public, tmp_path / "public"))
+    scenes = pq.read_table(copy / "scenes.parquet")
+    ids = scenes.column("scene_id").to_pylist()
+    gone = pd.read_parquet(copy / "test_unseen" / "episodes.parquet")["scene_id"].iloc[0]
+    kept = scenes.take([k for k, s in enumerate(ids) if s != gone])
+    pq.write_table(kept, copy / "scenes.parquet")
+    result = invoke("validate", copy)
+    assert result.exit_code == 2
+    assert f"test_unseen: episode scene {gone} is not in scenes.parquet" in result.output

@@ -112,6 +112,11 @@ def validate_dataset(directory: Path) -> int:
                     problems.append(
                         f"{split}: episode scene {scene_id} belongs to {assignment.get(scene_id)}"
                     )
+    if scenes is not None:
+        known = set(scenes.column("scene_id").to_pylist())
+        for split, scene_ids in episode_scenes.items():
+            for scene_id in sorted(scene_ids - known):
+                problems.append(f"{split}: episode scene {scene_id} is not in scenes.parquet")
     if problems:
         raise DatasetInvalid(directory, problems)
     return len(manifest.files)
