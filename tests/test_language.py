@@ -204,7 +204,8 @@ def test_patterns_cover_the_sentence_kinds(paraphraser):
         if p.pattern.startswith("situation"):  # how the bread is, then the request
             assert "cold" in lower and " it " in p.text, p.text
         if p.pattern.startswith("polite"):
-            polite = ("please", "would you", "could you", "can you", "i'd like you", "chance")
+            polite = ("please", "would", "could", "can you", "i'd like you", "chance", "favor")
+            polite += ("moment", "go ahead", "kindly")
             assert any(w in lower for w in polite), p.text
         if p.pattern.startswith("first_then"):
             assert any(w in lower for w in ("then", "after that", "once done")), p.text

@@ -82,6 +82,14 @@ POLITE_FRAMES = (
     "When you get a chance, {s}.",
     "{S}, please.",
     "Would you {s}?",
+    "Hey, could you {s}?",
+    "If you have a moment, {s}.",
+    "Do me a favor and {s}.",
+    "Go ahead and {s}.",
+    "Kindly {s}.",
+    "I'd appreciate it if you could {s}.",
+    "It would help if you could {s}.",
+    "Quick favor: {s}.",
 )
 POLITE_FRAMES_IV = POLITE_FRAMES[:4]  # Type IV's sentences are built from their parts
 #: {NP}/{np}: the object phrase; {vp}: the participle phrase; {is}/{needs}/{has}/{gets}
@@ -95,6 +103,9 @@ NEED_FRAMES = (
     "{NP} {has} to be {vp}.",
     "Please get {np} {vp}.",
     "Let's get {np} {vp}.",
+    "We need {np} {vp}.",
+    "It would be great to have {np} {vp}.",
+    "I'm hoping to get {np} {vp}.",
 )
 NEED_FRAMES_IV = NEED_FRAMES[:3]
 QUESTION_FRAMES = (
@@ -102,6 +113,8 @@ QUESTION_FRAMES = (
     "Could {np} be {vp}, please?",
     "Could {np} get {vp}?",
     "Would you see that {np} {is} {vp}?",
+    "Is it possible to get {np} {vp}?",
+    "Any chance {np} could be {vp}?",
 )
 #: {adj}: a state of the action; {b}: Type III's put clause
 STATE_FRAMES = (
@@ -110,6 +123,8 @@ STATE_FRAMES = (
     "I want {np} to be {adj}.",
     "I'd like {np} {adj}, please.",
     "{NP} {needs} to be {adj}.",
+    "{NP} ought to be {adj}.",
+    "Ideally, {np} should be {adj}.",
 )
 STATE_FRAMES_III = (
     "Make sure {np} {is} {adj}, then {b}.",
@@ -135,11 +150,37 @@ SITUATION_STATES: dict[str, tuple[tuple[str, int], ...]] = {
     "clean": (("dirty", 464),),
 }
 SITUATION_FRAMES: dict[str, tuple[str, ...]] = {
-    "process": ("{NP} {is} {adj}.", "{NP} {is} a bit {adj}.", "{NP} {is} too {adj}."),
-    "put": ("{NP} {is} lying around.", "{NP} {is} out of place.", "{NP} {is} in the way."),
-    "throw": ("{NP} {has} gone bad.", "{NP} {is} no good any more.", "Nobody needs {np} any more."),
+    "process": (
+        "{NP} {is} {adj}.",
+        "{NP} {is} a bit {adj}.",
+        "{NP} {is} too {adj}.",
+        "Looks like {np} {is} {adj}.",
+        "I noticed {np} {is} {adj}.",
+    ),
+    "put": (
+        "{NP} {is} lying around.",
+        "{NP} {is} out of place.",
+        "{NP} {is} in the way.",
+        "{NP} {has} been left out.",
+        "Someone left {np} out.",
+    ),
+    "throw": (
+        "{NP} {has} gone bad.",
+        "{NP} {is} no good any more.",
+        "Nobody needs {np} any more.",
+        "We're done with {np}.",
+        "{NP} {is} broken.",
+    ),
 }
-REQUEST_FRAMES = ("{R}.", "Please {r}.", "Could you {r}?", "Can you {r}?", "{R}, please.")
+REQUEST_FRAMES = (
+    "{R}.",
+    "Please {r}.",
+    "Could you {r}?",
+    "Can you {r}?",
+    "{R}, please.",
+    "Go ahead and {r}.",
+    "Would you {r}?",
+)
 #: Type III's {prep}: the receptacle's preposition (:func:`~emtp_bench.tasks.spec.preposition`)
 #: or a variant of it, weighted by ALFRED's train task descriptions after a put verb: in 5211,
 #: into 720, inside 337; on 6831, on top of 309, onto 180. Carrying verbs take "to" (move

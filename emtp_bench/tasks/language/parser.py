@@ -74,6 +74,8 @@ LOCATORS = frozenset(
 )
 CUTTERS = frozenset(("Knife", "ButterKnife"))
 CUTTING_WORDS = frozenset("slice cut chop dice sliced".split())
+#: words under which "X is cold" asks for the state ("make sure the apple is cold")
+REQUEST_GOVERNORS = frozenset("sure ensure certain check want need like".split())
 PREDICATE_DEPS = frozenset("acomp oprd xcomp ccomp dobj".split())
 PRONOUNS = frozenset("it them they this these".split())
 PROMPT = "Please"
@@ -487,7 +489,11 @@ class InstructionParser:
         for obj in (c for c in verb.children if c.dep_ == "dobj"):
             stack.extend(c for c in obj.children if c.dep_ == "prep")
             before = _word_before(obj)
-            if before is not None and before.lower_ in DESTINATION_PREPS:
+            if (
+                before is not None
+                and before.lower_ in DESTINATION_PREPS
+                and not _place_follows(obj)
+            ):
                 found.append(obj)  # "put on/RP the night stand/dobj"
         seen = set()
         while stack:
@@ -604,7 +610,12 @@ class InstructionParser:
         while tok.dep_ == "conj" and tok.head.i != tok.i:
             tok = tok.head
         before = _word_before(head)
-        if before is not None and before.lower_ in DESTINATION_PREPS and before.dep_ != "pobj":
+        if (
+            before is not None
+            and before.lower_ in DESTINATION_PREPS
+            and before.dep_ != "pobj"
+            and not _place_follows(head)
+        ):
             return "receptacle"  # "put on the night stand" misparsed with "stand" as object
         if tok.dep_ == "compound":  # "I want the tomato/compound washed/VERB"
             return "object"
@@ -686,6 +697,15 @@ class InstructionParser:
         return 1
 
 
+def _place_follows(obj) -> bool:
+    """Whether a destination phrase follows a direct object on its verb: then a particle
+    before the object is no preposition ("put in the apple in the bin")."""
+    verb = obj.head
+    return obj.dep_ == "dobj" and any(
+        c.dep_ == "prep" and c.lower_ in DESTINATION_PREPS and c.i > obj.i for c in verb.children
+    )
+
+
 def _says_back(verb) -> bool:
     """ "put it back": a particle or adverb "back" on the verb."""
     return any(c.lower_ == "back" and c.dep_ in ("prt", "advmod") for c in verb.children)
@@ -701,9 +721,13 @@ def _predicated(tok, refs: set[int]) -> bool:
     if node.dep_ not in PREDICATE_DEPS:
         return False
     head = node.head
-    stated = head.lemma_.lower() == "be" and head.dep_ == "ROOT" and head.tag_ in ("VBZ", "VBP")
-    if stated and not any(c.dep_ in ("aux", "auxpass") for c in head.children):
-        return False  # "the egg is cold": how it is, not how it should be
+    present = head.lemma_.lower() == "be" and head.tag_ in ("VBZ", "VBP")
+    if present and not any(c.dep_ in ("aux", "auxpass") for c in head.children):
+        asked = any(a.lemma_.lower() in REQUEST_GOVERNORS for a in head.ancestors) or any(
+            c.dep_ == "mark" and c.lower_ in ("once", "until", "till") for c in head.children
+        )
+        if not asked:  # "the egg is cold", "I noticed the mug is cold": how it is now
+            return False
     holders = [node, head]
     if head.dep_ in ("xcomp", "ccomp") and head.head.i != head.i:  # "it needs to be cold"
         holders.append(head.head)
