@@ -174,11 +174,18 @@ class AgentMaps:
         out[EXPLORED] = explored
         out[NAVIGABLE] = navigable
         out[WALL] = explored & ~navigable
-        for k, cell in self.known[n].items():
-            ci0, cj0 = divmod(cell, width)
-            pos = window_position((i, j), heading, (ci0 + table.origin[0], cj0 + table.origin[1]))
-            if pos is not None:
-                out[self._type_channel[k], pos[0], pos[1]] = 1
+        known = self.known[n]
+        if known:
+            ks = np.fromiter(known.keys(), dtype=np.int64, count=len(known))
+            cells = np.fromiter(known.values(), dtype=np.int64, count=len(known))
+            di = cells // width + table.origin[0] - i
+            dj = cells % width + table.origin[1] - j
+            fi, fj = HEADING_STEPS[heading]
+            ri, rj = HEADING_STEPS[(heading + 1) % 4]
+            rows = RADIUS - (di * fi + dj * fj)
+            cols = RADIUS + di * ri + dj * rj
+            ok = (rows >= 0) & (rows < WINDOW) & (cols >= 0) & (cols < WINDOW)
+            out[self._type_channel[ks[ok]], rows[ok], cols[ok]] = 1
         out[AGENT, RADIUS, RADIUS] = 1
         in_view = set(table.seen[state.agents[n].pose].tolist())
         for m, other in enumerate(state.agents):

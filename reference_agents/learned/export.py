@@ -127,7 +127,7 @@ def _distances(env, fields, memo: dict) -> tuple[dict[int, np.ndarray], list[int
     moved = moved_anchors(state)
     out = {}
     for otype, ks in world.indices_of_type.items():
-        key = (otype, tuple(moved.get(k, k) for k in ks))
+        key = (otype, tuple((k, moved[k]) for k in ks if k in moved))
         if key not in memo:
             poses = sorted(set().union(*(world.poses_now(state, k) for k in ks)))
             memo[key] = fields.field(poses) if poses else None

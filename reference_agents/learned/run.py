@@ -14,9 +14,10 @@ def run_learned(
     out: Path | str,
     limit: int | None = None,
     progress: bool = True,
+    episode_ids: list[str] | None = None,
 ) -> RunSummary:
-    """A validated submission of the learned agent on the split's episodes (the first
-    ``limit`` by id), sorted by episode id."""
+    """A validated submission of the learned agent on the split's episodes (``episode_ids``,
+    else all; the first ``limit``), sorted by episode id."""
     import torch
 
     from emtp_bench.policy import SplitEpisodes, submission_text
@@ -27,7 +28,8 @@ def run_learned(
     model, _ = load_model(model_dir)
     episodes = SplitEpisodes(split_dir)
     agent = LearnedAgent(model, episodes.split)
-    ids = episodes.episode_ids[:limit] if limit is not None else episodes.episode_ids
+    ids = sorted(episode_ids) if episode_ids is not None else episodes.episode_ids
+    ids = ids[:limit] if limit is not None else ids
     lines = {}
     start = time.perf_counter()
     with _progress_bar(progress, "learned", len(ids)) as advance:
