@@ -2,9 +2,9 @@
 
 For each task: compile the (masked) world, build the chains and the expert's memoised
 routes once, then for each episode place the agents (:mod:`emtp_bench.episodes.placement`,
-recording the placement level), plan with the expert, and replay the demonstration through
-the simulator: it must reach the goal in exactly ``L`` joint steps, or the build stops
-with the episode id. ``max_steps = max(MAX_STEPS_MIN, MAX_STEPS_FACTOR * L)``.
+recording the placement level), plan with the expert, whose plan has been replayed through
+the simulator (once, by the expert): it must reach the goal in exactly ``L`` joint steps,
+or the build stops with the episode id. ``max_steps = max(MAX_STEPS_MIN, MAX_STEPS_FACTOR * L)``.
 
 The report counts dropped episodes by reason, plans repaired for collisions, episodes per
 placement level, and names every scene that has tasks but no episode with the reasons.
@@ -27,7 +27,6 @@ from emtp_bench.records.task import TaskRow
 from emtp_bench.rng import make_rng
 from emtp_bench.scenes.model import Scene
 from emtp_bench.scenes.scatter import scattered_moves
-from emtp_bench.sim.episode import replay
 from emtp_bench.sim.rules import Rules
 from emtp_bench.sim.world import World
 from emtp_bench.tasks.sampler import spec_of_row
@@ -112,11 +111,11 @@ def episodes_for_scene(
             poses = [world.decode(s) for s in starts]
             joint = plan.joint_actions()
             max_steps = max(config.max_steps_min, config.max_steps_factor * plan.makespan)
-            check = replay(world, poses, joint, goal, max_steps)
-            if not check.success or check.success_step != plan.makespan:
+            check = plan.replayed  # the expert's replay, the goal first holding at L
+            if check is None or not check.success or check.success_step != plan.makespan:
+                got = "no replay" if check is None else f"{check.reason} after {check.steps} steps"
                 raise DemonstrationMismatch(
-                    f"episode {episode_id}: the expert demonstration reached "
-                    f"{check.reason} after {check.steps} steps, "
+                    f"episode {episode_id}: the expert demonstration reached {got}, "
                     f"expected success at L = {plan.makespan}"
                 )
             if plan.makespan != plan.lower_bound:

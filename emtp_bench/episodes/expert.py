@@ -22,9 +22,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from emtp_bench.episodes.allocation import Allocation, allocations
 from emtp_bench.episodes.chains import Chain
@@ -39,7 +40,7 @@ from emtp_bench.sim.actions import (
     WAIT,
     Action,
 )
-from emtp_bench.sim.episode import replay
+from emtp_bench.sim.episode import ReplayResult, replay
 from emtp_bench.sim.goals import Goal
 from emtp_bench.sim.world import World
 
@@ -56,6 +57,9 @@ class ExpertPlan:
     makespan: int  # L
     lower_bound: int
     total_actions: int  # actions other than Wait and Stop
+    #: the simulator's replay of the plan (goal first holding at the makespan, no failed
+    #: action), kept by :func:`plan_episode` so the plan is replayed once
+    replayed: ReplayResult | None = field(default=None, compare=False, repr=False)
 
     def joint_actions(self) -> list[tuple[Action | None, ...]]:
         """Joint steps until the makespan: idle or finished agents Stop, then null."""
@@ -88,12 +92,13 @@ def _count(per_agent) -> int:
     return sum(1 for acts in per_agent for a in acts if a.code not in (WAIT, STOP))
 
 
-def _replays_cleanly(world: World, starts, plan: ExpertPlan, goal: Goal) -> bool:
-    """The plan replays in the simulator with every action succeeding and the goal first
-    holding at exactly its makespan."""
+def _replays_cleanly(world: World, starts, plan: ExpertPlan, goal: Goal) -> ReplayResult | None:
+    """The plan's replay if in the simulator every action succeeds and the goal first
+    holds at exactly its makespan, else None."""
     poses = [world.decode(s) for s in starts]
     result = replay(world, poses, plan.joint_actions(), goal, plan.makespan + 1)
-    return result.success and result.success_step == plan.makespan and result.failed_actions == 0
+    clean = result.success and result.success_step == plan.makespan
+    return result if clean and result.failed_actions == 0 else None
 
 
 def _prioritized(
@@ -163,14 +168,19 @@ def plan_episode(
             break
         per_agent = _independent(world, routes, starts, allocation)
         plan = ExpertPlan(tuple(per_agent), allocation, makespan, makespan, total)
-        if not _replays_cleanly(world, starts, plan, goal):
+        replayed = _replays_cleanly(world, starts, plan, goal)
+        if replayed is None:
             if repairs == REPAIR_LIMIT:
                 break
             repairs += 1
             repaired = _prioritized(world, routes, starts, allocation, makespan)
-            if repaired is None or not _replays_cleanly(world, starts, repaired, goal):
+            if repaired is None:
+                continue
+            replayed = _replays_cleanly(world, starts, repaired, goal)
+            if replayed is None:
                 continue
             plan = repaired
+        plan = dataclasses.replace(plan, replayed=replayed)
         if best is None or (plan.makespan, plan.total_actions) < (
             best.makespan,
             best.total_actions,
@@ -180,4 +190,6 @@ def plan_episode(
         raise ExpertError("some target cannot be reached from any agent")
     if best is None:
         raise ExpertError("no collision-free plan found")
-    return ExpertPlan(best.per_agent, best.allocation, best.makespan, lower, best.total_actions)
+    return ExpertPlan(
+        best.per_agent, best.allocation, best.makespan, lower, best.total_actions, best.replayed
+    )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import shutil
 import tempfile
@@ -19,7 +21,7 @@ from emtp_bench.alfred.reader import ReadStats, count_files, iter_trajectories
 from emtp_bench.alfred.traj import Trajectory
 from emtp_bench.errors import AlfredError
 from emtp_bench.io.atomic import publish_mode
-from emtp_bench.io.manifest import Manifest
+from emtp_bench.io.manifest import Manifest, sha256_file
 from emtp_bench.io.parquet import write_records
 from emtp_bench.kb.grades import grade_rows
 from emtp_bench.kb.housekeep import read_human_votes
@@ -53,6 +55,7 @@ class MineReport:
     sentences: int = 0
     mined_floor_plans: list[str] = field(default_factory=list)
     skipped_by_floor_plan: int = 0
+    sources_sha256: str = ""  # source_digest of what was mined
 
 
 def read_layouts(
@@ -67,6 +70,27 @@ def read_layouts(
         except AlfredError as exc:
             policy.drop("layout_unreadable", exc)
     return layouts
+
+
+def source_digest(alfred: Path | str, splits: list[str], floor_plans: set[str] | None) -> str:
+    """sha256 naming everything mining reads from the checkout: the splits and floor plans
+    asked for, then each ``traj_data.json`` of the splits and each layout file of the floor
+    plans (path relative to the checkout and the sha256 of its bytes), in reading order.
+    Equal digests mean equal inputs, so a KB mined from them can stand in for mining."""
+    checkout = AlfredCheckout(alfred)
+    checkout.check_splits(splits)
+    asked = None if floor_plans is None else sorted(floor_plans)
+    digest = hashlib.sha256(json.dumps({"splits": list(splits), "floor_plans": asked}).encode())
+    files = [path for split in splits for path in checkout.trajectory_files(split)]
+    if checkout.layout_dir.is_dir():
+        for name in sorted(os.listdir(checkout.layout_dir)):
+            plan = name.split("-", 1)[0]
+            if plan.startswith("FloorPlan") and (floor_plans is None or plan in floor_plans):
+                files.append(checkout.layout_dir / name)
+    for path in files:
+        rel = path.relative_to(checkout.root).as_posix()
+        digest.update(f"{rel}\0{sha256_file(path)}\n".encode())
+    return digest.hexdigest()
 
 
 def mine(
@@ -142,6 +166,7 @@ def mine(
         {t.scene.floor_plan for t in trajectories}, key=lambda f: int(f[9:])
     )
     report.skipped_by_floor_plan = read - len(trajectories)
+    report.sources_sha256 = source_digest(checkout.root, splits, floor_plans)
     write_kb(Path(out), tables, report)
     return report
 
@@ -184,6 +209,7 @@ def _write_tables(out: Path, tables: dict[str, list], report: MineReport) -> Man
         "sentences_parsed": report.sentences,
         "floor_plans_mined": report.mined_floor_plans,
         "trajectories_skipped_by_floor_plan": report.skipped_by_floor_plan,
+        "sources_sha256": report.sources_sha256,
         "human_evidence": "Housekeep (Kant et al., ECCV 2022; MIT), see human_votes",
     }
     manifest.write(out)

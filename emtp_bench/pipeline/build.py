@@ -96,19 +96,26 @@ def load_kb(
     recipe: Recipe, alfred: Path | None, tmp: Path, train_plans: set[str] | None
 ) -> tuple[KnowledgeBase, Path]:
     """The recipe's KB; one mined from ALFRED reads only ``train_plans`` (None: the train
-    list of the project's fixed floor-plan split, for builds without floor plans)."""
+    list of the project's fixed floor-plan split, for builds without floor plans). When
+    the files it would read are those the bundled KB was mined from (the same
+    :func:`~emtp_bench.kb.build.source_digest`), the bundled KB is used as it is."""
     if recipe.get("kb", "source") == "bundled":
         return KnowledgeBase.bundled(), bundled_dir()
     if alfred is None:
         raise InputError(
             recipe.path, "kb.source", "--alfred PATH for a knowledge base mined from ALFRED"
         )
-    from emtp_bench.kb.build import mine
+    from emtp_bench.kb.build import mine, source_digest
 
     out = tmp / "kb"
     splits = recipe.get("kb", "splits", default=["train"])
     if train_plans is None:
         train_plans = fixed_train_floor_plans()
+    shipped = Manifest.read(bundled_dir()).provenance.get("sources_sha256")
+    if shipped == source_digest(alfred, splits, train_plans):
+        # the bundled KB was mined from these very files (its manifest names their
+        # sha256), and tests/test_kb_alfred.py checks that mining them gives its bytes
+        return KnowledgeBase.bundled(), bundled_dir()
     mine(alfred, out, splits, on_bad="error", workers=2, floor_plans=train_plans)
     return KnowledgeBase.load(out), out
 
@@ -299,20 +306,37 @@ def _build_into(recipe: Recipe, root: Path, alfred, workers: int, progress) -> B
 
 class BuildParaphraser:
     """Paraphrases for the tasks of one scene (WordNet off, so bytes do not depend on
-    which NLTK data a machine has); the parser is loaded once per process."""
+    which NLTK data a machine has); the parser is loaded once per process.
+
+    A spec's paraphrases depend only on (seed, spec, its scene's types)
+    (:meth:`Paraphraser.paraphrase_many`), so each distinct input is paraphrased once per
+    process and remembered for the rest of the build."""
 
     def __init__(self, kb: KnowledgeBase, n: int):
         self.kb = kb
         self.n = n
         self._engine = None
+        self._memo: dict[tuple, tuple[str, ...]] = {}
 
     def __call__(self, specs, seed: int, scene_types=None) -> list[list[str]]:
-        if self._engine is None:
-            from emtp_bench.tasks.language import Paraphraser
+        specs = list(specs)
+        types = [None] * len(specs) if scene_types is None else list(scene_types)
+        keys = [
+            (spec, seed, None if t is None else frozenset(t))
+            for spec, t in zip(specs, types, strict=True)
+        ]
+        todo = list(dict.fromkeys(key for key in keys if key not in self._memo))
+        if todo:
+            if self._engine is None:
+                from emtp_bench.tasks.language import Paraphraser
 
-            self._engine = Paraphraser(self.kb, wordnet="off")
-        results = self._engine.paraphrase_many(list(specs), self.n, seed, scene_types)
-        return [[p.text for p in result] for result in results]
+                self._engine = Paraphraser(self.kb, wordnet="off")
+            results = self._engine.paraphrase_many(
+                [spec for spec, _seed, _types in todo], self.n, seed, [t for *_, t in todo]
+            )
+            for key, result in zip(todo, results, strict=True):
+                self._memo[key] = tuple(p.text for p in result)
+        return [list(self._memo[key]) for key in keys]
 
 
 def _paraphraser(kb: KnowledgeBase, recipe: Recipe):

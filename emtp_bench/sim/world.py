@@ -117,6 +117,7 @@ class NavTables:
     by every world of its scene (masked, scattered or not; removal keeps the cells)."""
 
     def __init__(self, grid: NavGrid):
+        self.grid = grid
         succ = grid.succ
         self.ahead: list[int] = succ[:, 0].tolist()
         self.left: list[int] = succ[:, 1].tolist()
@@ -146,15 +147,17 @@ class NavTables:
         return poses
 
 
-_NAV_TABLES: weakref.WeakKeyDictionary[NavGrid, NavTables] = weakref.WeakKeyDictionary()
+#: id(grid) -> its tables, kept while a world uses them (the tables hold the grid, so
+#: its id is not reused meanwhile); never pickled with a grid
+_NAV_TABLES: weakref.WeakValueDictionary[int, NavTables] = weakref.WeakValueDictionary()
 
 
 def nav_tables(grid: NavGrid) -> NavTables:
-    """The shared :class:`NavTables` of ``grid`` (kept while the grid lives, never pickled
-    with it)."""
-    tables = _NAV_TABLES.get(grid)
-    if tables is None:
-        tables = _NAV_TABLES[grid] = NavTables(grid)
+    """The shared :class:`NavTables` of ``grid``, made again once no world holds them."""
+    tables = _NAV_TABLES.get(id(grid))
+    if tables is None or tables.grid is not grid:
+        tables = NavTables(grid)
+        _NAV_TABLES[id(grid)] = tables
     return tables
 
 
