@@ -85,6 +85,11 @@ def test_load_dataset_reads_a_release(public, tmp_path):
     assert set(configs["public_episodes"]) == {"valid_unseen", "test_unseen"}
     assert set(configs["episodes"]) == {"train"}
     assert "tasks" in configs and set(configs["tasks"]) == {"train"}
+    manifest = Manifest.read(public)
+    for config, files in configs.items():
+        loaded = datasets.load_dataset(str(public), config, cache_dir=str(tmp_path / "hf"))
+        for split, rel in files.items():
+            assert loaded[split].num_rows == manifest.files[rel]["rows"]
     loaded = datasets.load_dataset(str(public), "public_episodes", cache_dir=str(tmp_path / "hf"))
     assert loaded["test_unseen"].num_rows == len(emtp_bench.load(public, "test_unseen", "episodes"))
     assert "goal" not in loaded["test_unseen"].column_names
