@@ -1,163 +1,333 @@
-"""Command line: ``python -m reference_agents {list,run,suite,report}``.
+"""The ``emtp-agents`` command line (also ``python -m reference_agents``):
 
 * ``list``: the agent names with what each does;
-* ``run --agent NAME --split DIR --out FILE [--workers N] [--limit K]``: a submission;
-* ``suite --split DIR --runs DIR [--agents A,B] [--workers N] [--limit K]``: every listed
-  agent (or those named) into ``DIR/<agent>.jsonl``;
-* ``report --split DIR --runs DIR [--out FILE] [--chart FILE]``: Tables III and IV as
-  Markdown (printed and written to ``report.md``) and a bar chart (``report.png``);
+* ``run --agent NAME --split DIR --out FILE``: one agent's submission (``--score DIR`` also
+  scores it);
+* ``suite --split DIR --runs DIR [--agents A,B]``: every listed agent (or those named) into
+  ``DIR/<agent>.jsonl``;
+* ``report --split DIR --runs DIR``: Tables III and IV as Markdown (printed and written to
+  ``RUNS/report.md``) and a bar chart (``RUNS/report.png``);
 * ``learn ...``: training data and the learned planner (:mod:`reference_agents.learned.cli`).
+
+Same style as ``emtp-bench``: one line per error, defaults shown in every help.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
+import os
+from importlib import metadata
 from pathlib import Path
+from typing import Any
+
+import click
 
 from emtp_bench import EmtpError
+from emtp_bench.cli.common import (
+    CONTEXT_SETTINGS,
+    EmtpGroup,
+    InputDirectory,
+    OutputPath,
+    SplitDirectory,
+    console,
+    quiet_option,
+)
 from reference_agents.instruction import PARSERS
-from reference_agents.registry import LISTED, describe, parse_agent
+from reference_agents.learned.cli import learn as learn_group
+from reference_agents.registry import LISTED, UnknownAgentError, describe, parse_agent
+
+NAMES_HELP = "an agent name (see 'emtp-agents list'), or learned with --model"
+LEARNED = "learned"  # the learned planner, run from a 'learn train' model directory
+CHART_FORMATS = (".png", ".svg", ".pdf")
 
 
-def _run(args: argparse.Namespace) -> None:
+class AgentName(click.ParamType):
+    """One agent name that parses (:func:`reference_agents.registry.parse_agent`)."""
+
+    name = "agent"
+
+    def convert(self, value: Any, param, ctx) -> str:
+        if str(value) == LEARNED:
+            return LEARNED
+        try:
+            parse_agent(str(value))
+        except UnknownAgentError as exc:
+            self.fail(str(exc), param, ctx)
+        return str(value)
+
+
+class AgentNames(click.ParamType):
+    """Comma-separated agent names, each of which parses; no repeats."""
+
+    name = "agents"
+
+    def convert(self, value: Any, param, ctx) -> tuple[str, ...]:
+        if isinstance(value, tuple):
+            return value
+        names = tuple(n.strip() for n in str(value).split(","))
+        if not all(names):
+            self.fail(f"expected comma-separated agent names, got '{value}'", param, ctx)
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            self.fail(f"agent(s) named twice: {', '.join(repeated)}", param, ctx)
+        for name in names:
+            try:
+                parse_agent(name)
+            except UnknownAgentError as exc:
+                self.fail(str(exc), param, ctx)
+        return names
+
+
+def _version() -> str:
+    try:
+        return metadata.version("emtp-bench")
+    except metadata.PackageNotFoundError:  # a source tree that was never installed
+        return "unknown"
+
+
+def run_options(command):
+    """Options shared by ``run`` and ``suite``."""
+    for option in reversed(
+        (
+            click.option(
+                "--split",
+                "split_dir",
+                required=True,
+                type=SplitDirectory(),
+                help="A built split directory (holding episodes.parquet).",
+            ),
+            click.option(
+                "--workers",
+                type=click.IntRange(1, 64),
+                default=1,
+                help="Worker processes (the submission does not depend on it).",
+            ),
+            click.option(
+                "--limit",
+                type=click.IntRange(min=1),
+                default=None,
+                help="Only the first K episodes by id [default: all].",
+            ),
+            click.option(
+                "--reader",
+                type=click.Choice(PARSERS),
+                default="auto",
+                help="Instruction reader: the language parser, the template rules, or "
+                "the parser with the rules as fallback (auto).",
+            ),
+            quiet_option(),
+        )
+    ):
+        command = option(command)
+    return command
+
+
+@click.group(cls=EmtpGroup, context_settings=CONTEXT_SETTINGS)
+@click.version_option(_version(), prog_name="emtp-agents")
+def cli() -> None:
+    """Reference agents for emtp_bench: run them on a built split, score them, and report
+    the paper's Tables III and IV.
+
+    Example: emtp-agents run --agent dtd-dta --split out/default/test_unseen --out dtd-dta.jsonl
+    """
+
+
+@cli.command("list")
+def list_command() -> None:
+    """The agent names, each with what it does.
+
+    Example: emtp-agents list
+    """
+    width = max(len(n) for n in LISTED)
+    for name in LISTED:
+        console.print(f"{name:<{width}}  {describe(parse_agent(name))}")
+    console.print(
+        "\nAny <ftd|dtd|oracle>-<random|init|fta|dta|oracle_fta|oracle_dta>[-nocomm] "
+        "and single-<td>[-<ta>] also parse."
+    )
+
+
+def _summary_line(summary) -> str:
+    return (
+        f"{summary.agent}: {summary.episodes} episodes in {summary.seconds:.1f} s "
+        f"({summary.episodes_per_second:.1f} episodes/s)"
+    )
+
+
+@cli.command("run")
+@click.option("--agent", required=True, type=AgentName(), help=NAMES_HELP.capitalize() + ".")
+@run_options
+@click.option("--out", required=True, type=OutputPath("file"), help="Submission JSONL to write.")
+@click.option(
+    "--score",
+    "score_dir",
+    type=OutputPath("dir"),
+    default=None,
+    help="Also score the submission into this report directory.",
+)
+@click.option(
+    "--model",
+    type=InputDirectory(),
+    default=None,
+    help="With --agent learned: a model directory written by 'emtp-agents learn train'.",
+)
+def run_command(
+    agent: str,
+    split_dir: Path,
+    workers: int,
+    limit: int | None,
+    reader: str,
+    quiet: bool,
+    out: Path,
+    score_dir: Path | None,
+    model: Path | None,
+) -> None:
+    """Run one agent on a split's episodes and write its submission (JSONL).
+
+    Example: emtp-agents run --agent dtd-dta --split out/default/test_unseen --out dtd-dta.jsonl
+    --score scores/dtd-dta
+    """
     from reference_agents.runner import run_split
 
-    if args.agent == "learned" or args.model:
-        summary = _run_learned(args)
+    if agent == LEARNED or model is not None:
+        summary = _run_learned(agent, split_dir, model, out, limit, quiet)
     else:
         summary = run_split(
-            args.split,
-            args.agent,
-            args.out,
-            workers=args.workers,
-            limit=args.limit,
-            reader=args.reader,
-            progress=not args.quiet,
+            split_dir, agent, out, workers=workers, limit=limit, reader=reader, progress=not quiet
         )
-    print(
-        f"{summary.agent}: {summary.episodes} episodes in {summary.seconds:.1f} s "
-        f"({summary.episodes_per_second:.1f} episodes/s) -> {summary.out}"
-    )
-    if args.score:
+    console.print(f"{_summary_line(summary)} -> {summary.out}")
+    if score_dir is not None:
         from emtp_bench.scoring.score import score
 
-        report = score(Path(args.split), summary.out, Path(args.score))
+        report = score(split_dir, summary.out, score_dir)
         o = report.scores["overall"]
-        print(f"SR {100 * o['SR']:.1f}  SPL {100 * o['SPL']:.1f}  (scores in {args.score})")
+        console.print(
+            f"SR {100 * o['SR']:.1f}  SPL {100 * o['SPL']:.1f}  (percent; scores in {score_dir})"
+        )
 
 
-def _run_learned(args: argparse.Namespace):
-    if args.agent != "learned" or not args.model:
-        raise EmtpError("--agent learned and --model MODEL_DIR go together")
+def _run_learned(agent: str, split_dir: Path, model: Path | None, out: Path, limit, quiet: bool):
+    if agent != LEARNED or model is None:
+        raise click.UsageError("--agent learned and --model MODEL_DIR go together")
     try:
         import torch  # noqa: F401
     except ImportError:
         raise EmtpError("--agent learned needs PyTorch: pip install 'emtp-bench[learn]'") from None
     from reference_agents.learned.run import run_learned
 
-    return run_learned(args.split, args.model, args.out, limit=args.limit, progress=not args.quiet)
+    return run_learned(split_dir, model, out, limit=limit, progress=not quiet)
 
 
-def _suite(args: argparse.Namespace) -> None:
-    from reference_agents.runner import RunSummary, run_many
+@cli.command("suite")
+@click.option(
+    "--runs",
+    required=True,
+    type=OutputPath("dir"),
+    help="Directory to write <agent>.jsonl into (created if missing).",
+)
+@click.option(
+    "--agents",
+    type=AgentNames(),
+    default=None,
+    help="Comma-separated agent names [default: every name of 'emtp-agents list'].",
+)
+@run_options
+def suite_command(
+    runs: Path,
+    agents: tuple[str, ...] | None,
+    split_dir: Path,
+    workers: int,
+    limit: int | None,
+    reader: str,
+    quiet: bool,
+) -> None:
+    """Run several agents on a split, one submission each, sharing one pool of workers.
 
-    names = [n.strip() for n in args.agents.split(",")] if args.agents else list(LISTED)
-    for name in names:
-        parse_agent(name)
-    runs = Path(args.runs)
+    Example: emtp-agents suite --split out/default/test_unseen --runs runs/default
+    --agents dtd-dta,random --workers 2
+    """
+    from reference_agents.runner import run_many
+
+    names = list(agents) if agents else list(LISTED)
     runs.mkdir(parents=True, exist_ok=True)
-
-    def report(summary: RunSummary) -> None:
-        print(
-            f"{summary.agent}: {summary.episodes} episodes in {summary.seconds:.1f} s "
-            f"({summary.episodes_per_second:.1f}/s)",
-            flush=True,
-        )
-
     summaries = run_many(
-        args.split,
+        split_dir,
         [(name, runs / f"{name}.jsonl") for name in names],
-        workers=args.workers,
-        limit=args.limit,
-        reader=args.reader,
-        progress=not args.quiet,
-        report=report,
+        workers=workers,
+        limit=limit,
+        reader=reader,
+        progress=not quiet,
+        report=lambda summary: console.print(_summary_line(summary)),
     )
-    print(f"{len(names)} agents in {sum(s.seconds for s in summaries):.0f} s")
+    console.print(f"{len(names)} agents in {sum(s.seconds for s in summaries):.0f} s -> {runs}")
 
 
-def _report(args: argparse.Namespace) -> None:
+@cli.command("report")
+@click.option(
+    "--split",
+    "split_dir",
+    required=True,
+    type=SplitDirectory(),
+    help="The split the runs were made on.",
+)
+@click.option(
+    "--runs",
+    required=True,
+    type=InputDirectory(),
+    help="Directory of <agent>.jsonl submissions (as 'suite' writes).",
+)
+@click.option(
+    "--out",
+    type=OutputPath("file"),
+    default=None,
+    help="Markdown file to write [default: RUNS/report.md].",
+)
+@click.option(
+    "--chart",
+    type=OutputPath("file"),
+    default=None,
+    help="Bar chart to write, PNG, SVG or PDF by extension [default: RUNS/report.png].",
+)
+def report_command(split_dir: Path, runs: Path, out: Path | None, chart: Path | None) -> None:
+    """Tables III and IV, the paper's orderings and every run overall, as Markdown (printed
+    and written), and a bar chart. Scores are cached beside each submission.
+
+    Example: emtp-agents report --split out/default/test_unseen --runs runs/default
+    """
     from reference_agents.report import bar_chart, render
 
-    runs = Path(args.runs)
-    text = render(Path(args.split), runs)
-    out = Path(args.out) if args.out else runs / "report.md"
-    out.write_text(text, encoding="utf-8")
-    chart = bar_chart(
-        Path(args.split), runs, Path(args.chart) if args.chart else runs / "report.png"
-    )
-    print(text)
-    print(f"written {out} and {chart}")
+    if chart is not None and chart.suffix.lower() not in CHART_FORMATS:
+        raise click.BadParameter(
+            f"expected a file ending in {', '.join(CHART_FORMATS)}, got '{chart}'",
+            param_hint="'--chart'",
+        )
+    if not any(runs.glob("*.jsonl")):
+        raise click.BadParameter(
+            f"'{runs}' holds no submissions (*.jsonl); write some with 'emtp-agents suite'",
+            param_hint="'--runs'",
+        )
+    text = render(split_dir, runs)
+    out = out or runs / "report.md"
+    _write_text(out, text)
+    written = bar_chart(split_dir, runs, chart or runs / "report.png")
+    click.echo(text)
+    console.print(f"written {out} and {written}")
 
 
-def _list(args: argparse.Namespace) -> None:
-    width = max(len(n) for n in LISTED)
-    for name in LISTED:
-        print(f"{name:<{width}}  {describe(parse_agent(name))}")
-    print(
-        "\nAny <ftd|dtd|oracle>-<random|init|fta|dta|oracle_fta|oracle_dta>[-nocomm] "
-        "and single-<td>[-<ta>] also parse."
-    )
+def _write_text(path: Path, text: str) -> None:
+    """Write ``text`` through a temporary file beside ``path``, then rename it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
 
 
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m reference_agents", description=__doc__.split("\n")[0]
-    )
-    sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="agent names").set_defaults(func=_list)
-    sub.add_parser("learn", help="training data and the learned planner (learn --help)")
-
-    def common(q: argparse.ArgumentParser) -> None:
-        q.add_argument("--split", required=True, help="a built split directory")
-        q.add_argument("--workers", type=int, default=1, help="worker processes")
-        q.add_argument("--limit", type=int, default=None, help="only the first K episodes")
-        q.add_argument("--reader", choices=PARSERS, default="auto", help="instruction reader")
-        q.add_argument("--quiet", action="store_true", help="no progress bar")
-
-    run = sub.add_parser("run", help="run one agent on a split")
-    run.add_argument("--agent", required=True)
-    run.add_argument("--out", required=True, help="submission JSONL to write")
-    run.add_argument("--score", default=None, help="also score into this directory")
-    run.add_argument("--model", default=None, help="--agent learned: a 'learn train' directory")
-    common(run)
-    run.set_defaults(func=_run)
-
-    suite = sub.add_parser("suite", help="run several agents into a directory")
-    suite.add_argument("--runs", required=True)
-    suite.add_argument("--agents", default=None, help="comma-separated names (default: list)")
-    common(suite)
-    suite.set_defaults(func=_suite)
-
-    report = sub.add_parser("report", help="Tables III and IV from a directory of runs")
-    report.add_argument("--split", required=True)
-    report.add_argument("--runs", required=True)
-    report.add_argument("--out", default=None, help="Markdown file (default RUNS/report.md)")
-    report.add_argument("--chart", default=None, help="PNG file (default RUNS/report.png)")
-    report.set_defaults(func=_report)
-    return p
+cli.add_command(learn_group)
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["learn"]:
-        from reference_agents.learned.cli import main as learn_main
+    """Entry point of ``emtp-agents`` and ``python -m reference_agents``."""
+    cli.main(args=argv, prog_name="emtp-agents")
 
-        learn_main(argv[1:])
-    args = parser().parse_args(argv)
-    try:
-        args.func(args)
-    except EmtpError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        raise SystemExit(getattr(exc, "exit_code", 2)) from None
+
+if __name__ == "__main__":
+    main()

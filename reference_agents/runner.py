@@ -5,16 +5,17 @@ rolled out by :func:`emtp_bench.policy.run_episode`."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from emtp_bench import EmtpError
 from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
+from emtp_bench.processes import worker_pool
 from emtp_bench.scoring.submission import validate
 from reference_agents.registry import parse_agent
 from reference_agents.team import OracleNeedsAnswersError, make_policy
@@ -98,6 +99,10 @@ def run_many(
     split, ``answers`` (the release's private key) is what Oracle-TD agents need."""
     for agent, _ in runs:
         make_policy(agent, reader=reader)  # fail early on a bad name
+    if int(workers) < 1:
+        raise EmtpError(f"workers must be a positive number of processes, got {workers!r}")
+    if limit is not None and int(limit) < 1:
+        raise EmtpError(f"limit must be a positive number of episodes, got {limit!r}")
     split_dir = Path(split_dir)
     episodes = SplitEpisodes(split_dir, answers)
     if episodes.split.public and episodes.split.answers is None:
@@ -107,29 +112,23 @@ def run_many(
                 raise OracleNeedsAnswersError(agent, first)
     ids = list(episode_ids) if episode_ids is not None else episodes.episode_ids
     if limit is not None:
-        ids = ids[: max(0, limit)]
+        ids = ids[:limit]
     chunks = _chunks(episodes, ids)
     summaries = []
-    pool = None
-    if workers > 1:
-        import multiprocessing as mp
-
-        pool = ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=mp.get_context("spawn"),
-            initializer=_init_worker,
-            initargs=(str(split_dir), reader, None if answers is None else str(answers)),
-        )
-    else:
-        _WORKER.update(episodes=episodes, reader=reader)
-    try:
+    with contextlib.ExitStack() as stack:
+        pool = None
+        if workers > 1:  # workers ignore Ctrl-C; on any error the pool is terminated
+            initargs = (str(split_dir), reader, None if answers is None else str(answers))
+            pool = stack.enter_context(worker_pool(workers, "spawn", _init_worker, initargs))
+        else:
+            _WORKER.update(episodes=episodes, reader=reader)
         for agent, out in runs:
             out = Path(out)
             lines: dict[str, str] = {}
             start = time.perf_counter()
             with _progress_bar(progress, agent, len(ids)) as advance:
                 tasks = [(agent, chunk) for chunk in chunks]
-                results = pool.map(_run_chunk, tasks) if pool else map(_run_chunk, tasks)
+                results = pool.imap(_run_chunk, tasks) if pool else map(_run_chunk, tasks)
                 for result in results:
                     lines.update(result)
                     advance(len(result))
@@ -139,9 +138,6 @@ def run_many(
             summaries.append(summary)
             if report is not None:
                 report(summary)
-    finally:
-        if pool is not None:
-            pool.shutdown()
     return summaries
 
 

@@ -10,13 +10,14 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from click.testing import CliRunner
 
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import load_recipe
 from emtp_bench.policy import SplitEpisodes
 from emtp_bench.scoring.score import score
 from emtp_bench.testing import AgentCheckError, check_agent
-from reference_agents.cli import main
+from reference_agents.cli import cli
 from reference_agents.instruction import parse_rules
 from reference_agents.messages import MESSAGE_LIMIT, Outbox
 from reference_agents.orderings import CLAIMS, orderings_table, tally
@@ -98,16 +99,17 @@ def test_dynamic_decomposition_beats_fixed_on_masked_episodes(tiny: Path, tmp_pa
     assert rates["dtd-dta"] > rates["ftd-dta"], rates
 
 
-def test_report_renders_both_tables_and_a_chart(tiny: Path, tmp_path: Path, capsys) -> None:
+def test_report_renders_both_tables_and_a_chart(tiny: Path, tmp_path: Path) -> None:
     runs = tmp_path / "runs"
     for name in ("dtd-dta", "ftd-fta", "oracle-oracle_fta", "single-oracle"):
         out = str(runs / f"{name}.jsonl")
-        main(
-            ["run", "--agent", name, "--split", str(tiny), "--out", out, "--limit", "8", "--quiet"]
-        )
-    capsys.readouterr()
-    main(["report", "--split", str(tiny), "--runs", str(runs)])
-    text = capsys.readouterr().out
+        args = ["run", "--agent", name, "--split", str(tiny), "--out", out, "--limit", "8"]
+        result = CliRunner().invoke(cli, [*args, "--quiet"])
+        assert result.exit_code == 0, result.output
+        assert result.output.startswith(f"{name}: 8 episodes in ")
+    result = CliRunner().invoke(cli, ["report", "--split", str(tiny), "--runs", str(runs)])
+    assert result.exit_code == 0, result.output
+    text = result.stdout
     assert "## Table III" in text and "## Table IV" in text
     table_iii = text.split("## Table III")[1].split("## Table IV")[0]
     rows = [line for line in table_iii.splitlines() if line.startswith(("| Easy", "| Hard"))]
@@ -121,9 +123,10 @@ def test_report_renders_both_tables_and_a_chart(tiny: Path, tmp_path: Path, caps
     assert (runs / "report.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_cli_list_and_unknown_names(capsys) -> None:
-    main(["list"])
-    out = capsys.readouterr().out
+def test_cli_list_and_unknown_names() -> None:
+    result = CliRunner().invoke(cli, ["list"])
+    assert result.exit_code == 0, result.output
+    out = result.stdout
     for name in ("dtd-dta", "ftd-fta", "oracle-oracle_dta", "random", "single-oracle"):
         assert name in out
     with pytest.raises(UnknownAgentError, match="Did you mean 'dtd-dta'"):
@@ -166,6 +169,8 @@ def test_rule_reader_reads_the_templates(text: str, expected: tuple) -> None:
 
 ALLOWED = (
     "emtp_bench",  # only `from emtp_bench import make_env, load, EmtpError`
+    "emtp_bench.cli.common",  # the shared CLI style (errors, options, path types)
+    "emtp_bench.processes",  # worker pools that leave Ctrl-C to the parent
     "emtp_bench.scoring.split",
     "emtp_bench.scoring.submission",
     "emtp_bench.scoring.score",

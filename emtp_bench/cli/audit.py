@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from emtp_bench.cli.common import console
+from emtp_bench.cli.common import InputDirectory, console
 from emtp_bench.errors import InputError
 from emtp_bench.io.manifest import MANIFEST_NAME
 from emtp_bench.pipeline.audit import Audit, audit
@@ -19,7 +19,7 @@ def _pct(part: int, whole: int) -> str:
 
 
 @click.command("audit")
-@click.argument("dataset", type=click.Path(path_type=Path))
+@click.argument("dataset", type=InputDirectory())
 @click.option(
     "--answers",
     "top",

@@ -8,7 +8,16 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from emtp_bench.cli.common import console, progress_bars, quiet_option
+from emtp_bench.cli.common import (
+    InputDirectory,
+    OutputPath,
+    SplitDirectory,
+    console,
+    progress_bars,
+    quiet_option,
+    warn,
+)
+from emtp_bench.errors import InputError
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
 
@@ -25,16 +34,36 @@ from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
     "--alfred",
     type=click.Path(path_type=Path),
     default=None,
-    help="ALFRED checkout (paper recipe).",
+    help="ALFRED checkout, for recipes that mine ALFRED or import its floor plans (paper).",
 )
-@click.option("--out", type=click.Path(path_type=Path), default=Path("out"), show_default=True)
-@click.option("--workers", type=click.IntRange(1, 64), default=1, show_default=True)
+@click.option(
+    "--out",
+    type=OutputPath("dir"),
+    default=Path("out"),
+    help="Directory to build OUT/<recipe> in.",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 64),
+    default=1,
+    help="Processes building episodes (the output does not depend on it).",
+)
 @quiet_option()
 def build_command(
     recipe_path: Path, alfred: Path | None, out: Path, workers: int, quiet: bool
 ) -> None:
-    """Build a dataset: scenes, tasks, episodes and expert demonstrations per split."""
+    """Build a dataset: scenes, tasks, episodes and expert demonstrations per split.
+
+    Example: emtp-bench build --recipe recipes/default.yaml --out out --workers 2
+    """
     recipe = load_recipe(recipe_path)
+    if alfred is not None and not alfred.is_dir():
+        raise InputError(alfred, None, "an ALFRED checkout directory (--alfred)")
+    if alfred is not None and not recipe.uses_alfred:
+        warn(
+            f"--alfred {alfred} is not used: recipe '{recipe.name}' has kb.source "
+            f"{recipe.get('kb', 'source')} and scenes.source {recipe.get('scenes', 'source')}"
+        )
     with progress_bars(not quiet) as progress:
         report = build(recipe, out, alfred=alfred, workers=workers, progress=progress)
     table = Table(title=f"Built recipe '{recipe.name}' into {report.out}", title_justify="left")
@@ -69,24 +98,30 @@ def build_command(
 
 
 @click.command("validate")
-@click.argument("directory", type=click.Path(path_type=Path))
+@click.argument("directory", type=InputDirectory())
 def validate_command(directory: Path) -> None:
-    """Check a built dataset against its manifest and schemas."""
+    """Check a built dataset DIRECTORY (OUT/<recipe>) against its manifest (row counts,
+    sha256, sizes, schema fingerprints) and schemas, and for split leakage.
+
+    Example: emtp-bench validate out/default
+    """
     from emtp_bench.pipeline.validate import validate_dataset
 
     checked = validate_dataset(directory)
-    console.print(f"{directory}: {checked} files match the manifest and their schemas; no leakage")
+    console.print(
+        f"{directory}: {checked} files match the manifest (sha256, sizes, rows, schemas) and "
+        "their schemas, the provenance figures match the tables; no leakage"
+    )
 
 
 @click.command("expert")
-@click.option(
-    "--split", "split_dir", required=True, type=click.Path(path_type=Path), help="Split directory."
-)
-@click.option(
-    "--out", required=True, type=click.Path(path_type=Path), help="Submission JSONL to write."
-)
+@click.option("--split", "split_dir", required=True, type=SplitDirectory(), help="Split directory.")
+@click.option("--out", required=True, type=OutputPath("file"), help="Submission JSONL to write.")
 def expert_command(split_dir: Path, out: Path) -> None:
-    """Write the expert demonstrations of a split as a submission."""
+    """Write the expert demonstrations of a split as a submission.
+
+    Example: emtp-bench expert --split out/default/test_unseen --out expert.jsonl
+    """
     from emtp_bench.io.atomic import atomic_open
     from emtp_bench.io.parquet import read_table
     from emtp_bench.records.episode import DemonstrationRow

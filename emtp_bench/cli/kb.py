@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from emtp_bench.cli.common import console
+from emtp_bench.cli.common import InputDirectory, OutputPath, console
 from emtp_bench.errors import UnknownNameError
 from emtp_bench.kb.grades import ROOM_KINDS
 from emtp_bench.kb.housekeep import (
@@ -30,13 +30,18 @@ def _load(kb_dir: Path | None) -> KnowledgeBase:
 
 @click.group("kb")
 def kb_group() -> None:
-    """Inspect a knowledge base (the bundled one unless --kb is given)."""
+    """Inspect a knowledge base (the bundled one unless --kb is given).
+
+    Example: emtp-bench kb show heat Bread
+    """
 
 
 @kb_group.command("show")
 @click.argument("action")
 @click.argument("obj", metavar="OBJECT")
-@click.option("--kb", "kb_dir", type=click.Path(path_type=Path), default=None, help="KB directory.")
+@click.option(
+    "--kb", "kb_dir", type=InputDirectory(), default=None, help="KB directory [default: bundled]."
+)
 @click.option("--source", type=click.Choice(["all", *SOURCES]), default="all", show_default=True)
 @click.option(
     "--room",
@@ -105,17 +110,18 @@ HOUSEKEEP_HELP = "Housekeep directory holding votes.csv (e.g. ../shared/housekee
 
 
 @kb_group.command("housekeep")
-@click.option(
-    "--housekeep", "root", type=click.Path(path_type=Path), required=True, help=HOUSEKEEP_HELP
-)
+@click.option("--housekeep", "root", type=InputDirectory(), required=True, help=HOUSEKEEP_HELP)
 @click.option(
     "--out",
-    type=click.Path(path_type=Path),
+    type=OutputPath("file"),
     default=None,
     help="Output Parquet file [default: the packaged emtp_bench/kb/human_votes.parquet].",
 )
 def housekeep_command(root: Path, out: Path | None) -> None:
-    """Derive the per-AI2-THOR-type human votes from Housekeep and write them."""
+    """Derive the per-AI2-THOR-type human votes from Housekeep and write them.
+
+    Example: emtp-bench kb housekeep --housekeep ../shared/housekeep --out votes.parquet
+    """
     rows = derive_from_housekeep(root)
     target = out or shipped_path()
     write_human_votes(rows, target)
@@ -127,13 +133,16 @@ def housekeep_command(root: Path, out: Path | None) -> None:
 @click.option(
     "--housekeep",
     "root",
-    type=click.Path(path_type=Path),
+    type=InputDirectory(),
     default=None,
     help=HOUSEKEEP_HELP + " Without it, the packaged table is read.",
 )
 @click.option("--all-types", is_flag=True, help="Also list types our tasks do not use.")
 def coverage_command(root: Path | None, all_types: bool) -> None:
-    """Which AI2-THOR types have direct, proxy or no human evidence."""
+    """Which AI2-THOR types have direct, proxy or no human evidence.
+
+    Example: emtp-bench kb coverage --all-types
+    """
     rows = read_human_votes() if root is None else derive_from_housekeep(root)
     cov = coverage(rows)
     for kind in ("object", "receptacle"):

@@ -7,7 +7,7 @@ import click
 import emtp_bench
 from emtp_bench.cli.audit import audit_command
 from emtp_bench.cli.build import build_command, expert_command, validate_command
-from emtp_bench.cli.common import EmtpGroup
+from emtp_bench.cli.common import CONTEXT_SETTINGS, EmtpGroup
 from emtp_bench.cli.compare import compare_command
 from emtp_bench.cli.kb import kb_group
 from emtp_bench.cli.mine import mine_command
@@ -20,10 +20,13 @@ from emtp_bench.cli.score import score_command
 from emtp_bench.cli.tasks import tasks_command
 
 
-@click.group(cls=EmtpGroup)
+@click.group(cls=EmtpGroup, context_settings=CONTEXT_SETTINGS)
 @click.version_option(emtp_bench.__version__, prog_name="emtp-bench")
 def cli() -> None:
-    """Build and score a benchmark for embodied multi-agent task planning."""
+    """Build and score a benchmark for embodied multi-agent task planning.
+
+    Example: emtp-bench build --recipe recipes/default.yaml --out out
+    """
 
 
 cli.add_command(mine_command)

@@ -9,7 +9,14 @@ import click
 from rich.table import Table
 
 from emtp_bench.alfred.checkout import SPLITS
-from emtp_bench.cli.common import console, on_bad_option, progress_bars, quiet_option
+from emtp_bench.cli.common import (
+    InputFile,
+    OutputPath,
+    console,
+    on_bad_option,
+    progress_bars,
+    quiet_option,
+)
 from emtp_bench.errors import InputError
 from emtp_bench.kb.build import MineReport, mine
 from emtp_bench.kb.store import KnowledgeBase
@@ -27,9 +34,7 @@ SHOWCASE_PAIRS = (
 @click.option(
     "--alfred", "alfred", required=True, type=click.Path(path_type=Path), help="ALFRED checkout."
 )
-@click.option(
-    "--out", required=True, type=click.Path(path_type=Path), help="KB directory to write."
-)
+@click.option("--out", required=True, type=OutputPath("dir"), help="KB directory to write.")
 @click.option(
     "--splits",
     default=None,
@@ -39,7 +44,7 @@ SHOWCASE_PAIRS = (
     "--train-floor-plans",
     "plans_file",
     default=None,
-    type=click.Path(path_type=Path, dir_okay=False),
+    type=InputFile(),
     help="A split file (splits/ai2thor.json): mine only trajectories of its train floor plans.",
 )
 @on_bad_option()
@@ -57,7 +62,11 @@ def mine_command(
     quiet: bool,
 ) -> None:
     """Mine triples, affordances, placement, lexicon, room statistics and graded answers
-    from ALFRED (with the shipped human votes)."""
+    from ALFRED (with the shipped human votes).
+
+    Example: emtp-bench mine --alfred ../shared/alfred --out kb --train-floor-plans
+    splits/ai2thor.json
+    """
     split_list = [s.strip() for s in splits.split(",") if s.strip()] if splits else None
     plans = read_train_floor_plans(plans_file) if plans_file else None
     with progress_bars(not quiet) as progress:

@@ -8,7 +8,7 @@ import click
 from rich.markup import escape
 from rich.table import Table
 
-from emtp_bench.cli.common import console
+from emtp_bench.cli.common import InputDirectory, console
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.tasks.language.paraphrase import Paraphraser
 from emtp_bench.tasks.language.parser import InstructionParser, ParsedInstruction
@@ -31,7 +31,9 @@ def describe_parse(parsed: ParsedInstruction) -> str:
 @click.argument("text")
 @click.option("--n", "n", default=5, show_default=True, type=click.IntRange(0, 100))
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0, None))
-@click.option("--kb", "kb_dir", type=click.Path(path_type=Path), default=None, help="KB directory.")
+@click.option(
+    "--kb", "kb_dir", type=InputDirectory(), default=None, help="KB directory [default: bundled]."
+)
 @click.option(
     "--wordnet",
     type=click.Choice(MODES),
@@ -46,6 +48,8 @@ def paraphrase_command(
     """Parse TEXT into a task, then print N paraphrases with their sentence pattern.
 
     The implicit receptacle of the task is the KB's top candidate (there is no scene).
+
+    Example: emtp-bench paraphrase "Heat the bread" --n 3
     """
     kb = KnowledgeBase.bundled() if kb_dir is None else KnowledgeBase.load(kb_dir)
     parser = InstructionParser(kb)

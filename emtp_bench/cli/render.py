@@ -14,7 +14,10 @@ from emtp_bench.scenes.store import read_scenes
 
 @click.group("render")
 def render_group() -> None:
-    """Draw pictures of scenes, episodes and any submission's rollouts."""
+    """Draw pictures of scenes, episodes and any submission's rollouts.
+
+    Example: emtp-bench render scene proc-kitchen-0-0003 --scenes out/default/scenes.parquet
+    """
 
 
 @render_group.command("scene")

@@ -9,7 +9,13 @@ import click
 from rich.table import Table
 
 from emtp_bench.alfred.policy import BadInputPolicy
-from emtp_bench.cli.common import console, on_bad_option, progress_bars, quiet_option
+from emtp_bench.cli.common import (
+    OutputPath,
+    console,
+    on_bad_option,
+    progress_bars,
+    quiet_option,
+)
 from emtp_bench.cli.scenes_generate import generate_command
 from emtp_bench.cli.scenes_house import house_command
 from emtp_bench.io.parquet import write_records
@@ -20,7 +26,10 @@ from emtp_bench.scenes.thor import import_floor_plans
 
 @click.group("scenes")
 def scenes_group() -> None:
-    """Build scene tables."""
+    """Build scene tables.
+
+    Example: emtp-bench scenes generate --n 8 --seed 0 --out scenes.parquet
+    """
 
 
 scenes_group.add_command(generate_command)
@@ -33,9 +42,7 @@ def _coverage_path(out: Path) -> Path:
 
 @scenes_group.command("import")
 @click.option("--alfred", required=True, type=click.Path(path_type=Path), help="ALFRED checkout.")
-@click.option(
-    "--out", required=True, type=click.Path(path_type=Path), help="scenes.parquet to write."
-)
+@click.option("--out", required=True, type=OutputPath("file"), help="scenes.parquet to write.")
 @click.option(
     "--floor-plans",
     default=None,
@@ -46,14 +53,18 @@ def _coverage_path(out: Path) -> Path:
 def import_command(
     alfred: Path, out: Path, floor_plans: str | None, on_bad: str, quiet: bool
 ) -> None:
-    """Rebuild AI2-THOR floor plans; also writes <out>.coverage.parquet."""
+    """Rebuild AI2-THOR floor plans; also writes <out>.coverage.parquet.
+
+    Example: emtp-bench scenes import --alfred ../shared/alfred --out thor.parquet
+    --floor-plans 1,201
+    """
     numbers = None
     if floor_plans:
         try:
             numbers = [int(n.replace("FloorPlan", "")) for n in floor_plans.split(",") if n.strip()]
         except ValueError:
             raise click.BadParameter(
-                "expected numbers such as 1,201,301", param_hint="--floor-plans"
+                "expected numbers such as 1,201,301", param_hint="'--floor-plans'"
             ) from None
     policy = BadInputPolicy(on_bad)
     with progress_bars(not quiet) as progress:

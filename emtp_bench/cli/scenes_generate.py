@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from emtp_bench.cli.common import console, progress_bars, quiet_option
+from emtp_bench.cli.common import InputDirectory, OutputPath, console, progress_bars, quiet_option
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.kb.vocab import ROOM_KINDS
 from emtp_bench.scenes.model import Scene
@@ -27,13 +27,11 @@ from emtp_bench.scenes.store import write_scenes
 @click.option(
     "--kb",
     "kb_dir",
-    type=click.Path(path_type=Path),
+    type=InputDirectory(),
     default=None,
-    help="Knowledge base directory (default: the bundled one).",
+    help="Knowledge base directory [default: the bundled one].",
 )
-@click.option(
-    "--out", required=True, type=click.Path(path_type=Path), help="scenes.parquet to write."
-)
+@click.option("--out", required=True, type=OutputPath("file"), help="scenes.parquet to write.")
 @click.option(
     "--workers",
     type=click.IntRange(min=1),
@@ -45,7 +43,11 @@ from emtp_bench.scenes.store import write_scenes
 def generate_command(
     n: int, seed: int, kinds: str, kb_dir: Path | None, out: Path, workers: int, quiet: bool
 ) -> None:
-    """Generate N AI2-THOR-like single rooms from the knowledge base's room statistics."""
+    """Generate N AI2-THOR-like single rooms from the knowledge base's room statistics.
+
+    Example: emtp-bench scenes generate --n 8 --seed 0 --kinds kitchen,bedroom --out
+    rooms.parquet
+    """
     kind_list = parse_kinds(kinds)
     kb = KnowledgeBase.bundled() if kb_dir is None else KnowledgeBase.load(kb_dir)
     with progress_bars(not quiet) as progress:

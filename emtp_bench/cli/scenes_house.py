@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from emtp_bench.cli.common import console, progress_bars, quiet_option
+from emtp_bench.cli.common import InputFile, OutputPath, console, progress_bars, quiet_option
 from emtp_bench.scenes.house import DEFAULT_KINDS, ROOM_KINDS, compose_houses, door_pairs
 from emtp_bench.scenes.model import GRID, Scene
 from emtp_bench.scenes.store import read_scenes, write_scenes
@@ -18,13 +18,13 @@ def _parse_kinds(value: str) -> tuple[str, ...]:
     kinds = tuple(k.strip() for k in value.split(",") if k.strip())
     if not kinds:
         raise click.BadParameter(
-            "expected room kinds such as kitchen,bedroom", param_hint="--kinds"
+            "expected room kinds such as kitchen,bedroom", param_hint="'--kinds'"
         )
     for kind in kinds:
         if kind not in ROOM_KINDS:
             raise click.BadParameter(
                 f"unknown room kind '{kind}'; known: {', '.join(ROOM_KINDS)}",
-                param_hint="--kinds",
+                param_hint="'--kinds'",
             )
     return kinds
 
@@ -34,14 +34,12 @@ def _parse_kinds(value: str) -> tuple[str, ...]:
     "--scenes",
     "scenes_path",
     required=True,
-    type=click.Path(path_type=Path),
+    type=InputFile(),
     help="scenes.parquet holding single-room scenes.",
 )
 @click.option("--n", "n", required=True, type=click.IntRange(min=1), help="Houses to build.")
 @click.option("--seed", required=True, type=click.IntRange(min=0), help="Seed of the layouts.")
-@click.option(
-    "--out", required=True, type=click.Path(path_type=Path), help="houses.parquet to write."
-)
+@click.option("--out", required=True, type=OutputPath("file"), help="houses.parquet to write.")
 @click.option(
     "--kinds",
     default=",".join(DEFAULT_KINDS),
@@ -50,7 +48,11 @@ def _parse_kinds(value: str) -> tuple[str, ...]:
 )
 @quiet_option()
 def house_command(scenes_path: Path, n: int, seed: int, out: Path, kinds: str, quiet: bool) -> None:
-    """Compose N houses, each with one room per kind, joined by doors."""
+    """Compose N houses, each with one room per kind, joined by doors.
+
+    Example: emtp-bench scenes compose --scenes rooms.parquet --n 2 --seed 0 --out
+    houses.parquet
+    """
     wanted = _parse_kinds(kinds)
     scenes = read_scenes(scenes_path)
     started = time.perf_counter()

@@ -6,22 +6,30 @@ from pathlib import Path
 
 import click
 
-from emtp_bench.cli.common import console, progress_bars, quiet_option
+from emtp_bench.cli.common import (
+    InputFile,
+    OutputPath,
+    SplitDirectory,
+    console,
+    progress_bars,
+    quiet_option,
+)
 from emtp_bench.scoring.report import markdown_table
 from emtp_bench.scoring.score import score
 
 
 @click.command("score")
+@click.option("--split", "split_dir", required=True, type=SplitDirectory(), help="Split directory.")
+@click.option("--submission", required=True, type=InputFile(), help="Submission JSONL.")
 @click.option(
-    "--split", "split_dir", required=True, type=click.Path(path_type=Path), help="Split directory."
+    "--out",
+    required=True,
+    type=OutputPath("dir"),
+    help="Report directory (scores.json, results.parquet, table.md).",
 )
-@click.option(
-    "--submission", required=True, type=click.Path(path_type=Path), help="Submission JSONL."
-)
-@click.option("--out", required=True, type=click.Path(path_type=Path), help="Report directory.")
 @click.option(
     "--answers",
-    type=click.Path(path_type=Path),
+    type=InputFile(),
     default=None,
     help="Private answer key of a public split's release (emtp-bench release).",
 )
@@ -29,10 +37,14 @@ from emtp_bench.scoring.score import score
 def score_command(
     split_dir: Path, submission: Path, out: Path, answers: Path | None, quiet: bool
 ) -> None:
-    """Validate, replay and score; write scores.json, results.parquet and table.md."""
+    """Validate, replay and score; write scores.json, results.parquet and table.md.
+
+    Example: emtp-bench score --split out/default/test_unseen --submission expert.jsonl
+    --out scores/expert
+    """
     with progress_bars(not quiet) as progress:
         report = score(split_dir, submission, out, progress, answers=answers)
-    console.print(markdown_table(report.scores, title=str(submission)))
+    console.print(markdown_table(report.scores, title=report.title), markup=False)
     if report.missing:
         shown = ", ".join(report.missing[:10])
         more = f" and {len(report.missing) - 10} more" if len(report.missing) > 10 else ""

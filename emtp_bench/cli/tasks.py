@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 from rich.table import Table
 
-from emtp_bench.cli.common import console, progress_bars, quiet_option
+from emtp_bench.cli.common import (
+    InputDirectory,
+    InputFile,
+    OutputPath,
+    console,
+    progress_bars,
+    quiet_option,
+)
 from emtp_bench.errors import EmtpError
 from emtp_bench.io.parquet import write_records
 from emtp_bench.kb.store import KnowledgeBase
@@ -22,7 +27,7 @@ def _per_type(text: str) -> dict[str, int]:
         key, _, value = part.partition("=")
         if key.strip() not in TASK_TYPES or not value.strip().isdigit():
             raise click.BadParameter(
-                f"expected I=n,II=n,III=n,IV=n, got '{part}'", param_hint="--per-type"
+                f"expected I=n,II=n,III=n,IV=n, got '{part}'", param_hint="'--per-type'"
             )
         out[key.strip()] = int(value)
     return out
@@ -32,20 +37,18 @@ def _per_type(text: str) -> dict[str, int]:
 @click.option(
     "--kb",
     "kb_dir",
-    type=click.Path(path_type=Path),
+    type=InputDirectory(),
     default=None,
-    help="KB directory (default: bundled).",
+    help="KB directory [default: bundled].",
 )
 @click.option(
     "--scenes",
     "scenes_path",
     required=True,
-    type=click.Path(path_type=Path),
+    type=InputFile(),
     help="scenes.parquet.",
 )
-@click.option(
-    "--out", required=True, type=click.Path(path_type=Path), help="tasks.parquet to write."
-)
+@click.option("--out", required=True, type=OutputPath("file"), help="tasks.parquet to write.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
 @click.option(
     "--per-type", default="I=4,II=2,III=4", show_default=True, help="Base tasks per scene and type."
@@ -55,15 +58,18 @@ def _per_type(text: str) -> dict[str, int]:
 )
 @quiet_option()
 def tasks_command(kb_dir, scenes_path, out, seed, per_type, mask_levels, quiet) -> None:
-    """Sample Type I/II/III tasks per scene, with masking augmentation."""
+    """Sample Type I/II/III/IV tasks per scene, with masking augmentation.
+
+    Example: emtp-bench tasks --scenes rooms.parquet --out tasks.parquet --per-type I=2,II=1
+    """
     try:
         levels = tuple(int(v) for v in mask_levels.split(","))
     except ValueError:
         raise click.BadParameter(
-            "expected numbers such as 0,1,2,3", param_hint="--mask-levels"
+            "expected numbers such as 0,1,2,3", param_hint="'--mask-levels'"
         ) from None
     if any(v < 0 or v > 3 for v in levels):
-        raise click.BadParameter("mask levels run from 0 to 3", param_hint="--mask-levels")
+        raise click.BadParameter("mask levels run from 0 to 3", param_hint="'--mask-levels'")
     kb = KnowledgeBase.bundled() if kb_dir is None else KnowledgeBase.load(kb_dir)
     config = SamplerConfig(per_type=_per_type(per_type), mask_levels=levels)
     scenes = read_scenes(scenes_path)

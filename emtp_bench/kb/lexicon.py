@@ -22,7 +22,6 @@ Extraction rules (documented in docs/knowledge_base.md):
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections import Counter
 from collections.abc import Iterable, Sequence
@@ -30,6 +29,7 @@ from dataclasses import dataclass
 
 from emtp_bench.alfred.traj import Trajectory
 from emtp_bench.kb.triples import MOVABLE_TASK, PROCESS_ACTIONS, PROCESS_TASKS, THROW_RECEPTACLE
+from emtp_bench.processes import worker_pool
 from emtp_bench.records.kb import LexiconRow
 
 LOCATIVE_PREPS = frozenset(
@@ -261,8 +261,7 @@ def count_uses(items: Sequence[LexItem], workers: int = 1, on_progress=None) -> 
             if on_progress:
                 on_progress(len(chunk))
         return counts
-    ctx = multiprocessing.get_context("fork")
-    with ctx.Pool(workers, initializer=_init_worker) as pool:
+    with worker_pool(workers, "fork", _init_worker) as pool:  # Ctrl-C is the parent's
         for chunk, found in zip(chunks, pool.imap(_parse_chunk, chunks), strict=True):
             counts.update(found)
             if on_progress:

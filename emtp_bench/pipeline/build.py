@@ -9,7 +9,6 @@ no partial table behind.
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 import shutil
 import tempfile
@@ -27,6 +26,7 @@ from emtp_bench.io.parquet import write_records
 from emtp_bench.kb.store import KnowledgeBase, bundled_dir
 from emtp_bench.pipeline.recipe import SPLIT_NAMES, Recipe
 from emtp_bench.pipeline.splits import check_leakage, file_splits, proportional_splits
+from emtp_bench.processes import worker_pool
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
 from emtp_bench.records.task import TaskRow
 from emtp_bench.release.card import write_card
@@ -357,9 +357,8 @@ def _run_jobs(jobs, workers: int, progress):
     # the largest scenes (houses) first, so no worker is left with one at the end; the
     # results go back into job order, so the output does not depend on the schedule
     order = sorted(range(len(jobs)), key=lambda k: (-_job_size(jobs[k][0]), k))
-    ctx = multiprocessing.get_context("fork")
     results: dict[str, tuple] = {}
-    with ctx.Pool(workers) as pool:
+    with worker_pool(workers, "fork") as pool:  # workers leave Ctrl-C to this process
         for result in pool.imap_unordered(_scene_job, [jobs[k] for k in order], chunksize=1):
             results[result[0]] = result
             if progress:

@@ -1,7 +1,8 @@
 """Recipes: versioned, named build configurations (``recipes/*.yaml``).
 
 A recipe is validated against ``schemas/recipe.schema.json`` (unknown keys are rejected
-with a "Did you mean ...?"), then turned into a :class:`Recipe`. ``recipe_hash`` is the
+with a "Did you mean ...?"; YAML syntax errors name the line and column; split proportions
+must sum to 1), then turned into a :class:`Recipe`. ``recipe_hash`` is the
 SHA-256 of the recipe's canonical JSON, recorded in every build's manifest.
 """
 
@@ -44,6 +45,11 @@ class Recipe:
         canonical = json.dumps(self.body, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canonical.encode()).hexdigest()
 
+    @property
+    def uses_alfred(self) -> bool:
+        """Whether the build reads an ALFRED checkout (a mined KB or AI2-THOR scenes)."""
+        return self.get("kb", "source") == "alfred" or self.get("scenes", "source") == "ai2thor"
+
     def get(self, *keys: str, default: Any = None) -> Any:
         node: Any = self.body
         for key in keys:
@@ -64,6 +70,39 @@ def _schema_at(path: list[Any]) -> dict[str, Any]:
     return node
 
 
+_TYPE_NAMES = {
+    "integer": "an integer",
+    "number": "a number",
+    "string": "a string",
+    "array": "a list",
+    "object": "a mapping",
+    "boolean": "true or false",
+}
+_NAME_RULE = "a name of lower-case letters, digits, '_' and '-' (starting with a letter or digit)"
+PROPORTION_TOLERANCE = 1e-6  # how far the split proportions may sum from 1
+
+
+def _expected(error: jsonschema.ValidationError) -> str:
+    """What the schema wanted, in words: 'an integer >= 1', "one of 'a', 'b'"..."""
+    schema, value = error.schema, error.validator_value
+    kind = _TYPE_NAMES.get(schema.get("type"), "a value")
+    if error.validator == "minimum":
+        return f"{kind} >= {value}"
+    if error.validator == "maximum":
+        return f"{kind} <= {value}"
+    if error.validator == "type":
+        return _TYPE_NAMES.get(value, f"a {value}")
+    if error.validator == "enum":
+        return "one of " + ", ".join(repr(v) for v in value)
+    if error.validator == "pattern":
+        return _NAME_RULE
+    if error.validator == "minItems":
+        return f"a list of at least {value} item(s)"
+    if error.validator == "uniqueItems":
+        return "a list without repeated items"
+    return str(schema.get("description", error.message))
+
+
 def _explain(error: jsonschema.ValidationError, where: str) -> InputError:
     path = [p for p in error.absolute_path]
     field = ".".join(str(p) for p in path) or None
@@ -78,9 +117,15 @@ def _explain(error: jsonschema.ValidationError, where: str) -> InputError:
         return InputError(where, full, "a known recipe key", f"unknown key '{key}'{hint}")
     if error.validator == "required":
         return InputError(where, field, error.message.replace("'", "", 2), "nothing")
-    return InputError(
-        where, field, str(error.schema.get("description", error.message)), repr(error.instance)
-    )
+    return InputError(where, field, _expected(error), repr(error.instance))
+
+
+def _yaml_error(path: Path, exc: yaml.YAMLError) -> InputError:
+    """The YAML problem with its line and column (1-based), as editors count them."""
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    where = f"{path}: line {mark.line + 1}, column {mark.column + 1}" if mark else str(path)
+    return InputError(where, None, f"valid YAML ({problem})")
 
 
 def resolve_recipe(name_or_path: Path | str) -> Path:
@@ -108,7 +153,7 @@ def load_recipe(path: Path | str) -> Recipe:
     except UnicodeDecodeError as exc:
         raise InputError(path, None, "a UTF-8 text file", str(exc)) from None
     except yaml.YAMLError as exc:
-        raise InputError(path, None, "valid YAML", str(exc).splitlines()[0]) from None
+        raise _yaml_error(path, exc) from None
     if not isinstance(body, dict):
         raise InputError(path, None, "a mapping of recipe keys")
     validator = jsonschema.Draft202012Validator(RECIPE_JSON_SCHEMA)
@@ -123,6 +168,14 @@ def load_recipe(path: Path | str) -> Recipe:
         raise InputError(
             path, "splits.proportions", "proportions when assignment is 'proportional'", "nothing"
         )
+    proportions = body["splits"].get("proportions")
+    if body["splits"]["assignment"] == "proportional" and proportions is not None:
+        total = sum(proportions.values())
+        if abs(total - 1) > PROPORTION_TOLERANCE:
+            shown = " + ".join(f"{proportions[s]:g}" for s in SPLIT_NAMES)
+            raise InputError(
+                path, "splits.proportions", "proportions that sum to 1", f"{shown} = {total:g}"
+            )
     if body["scenes"]["source"] == "ai2thor" and body["splits"]["assignment"] != "file":
         raise InputError(
             path, "splits.assignment", "'file' for AI2-THOR floor plans", "proportional"
