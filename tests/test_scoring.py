@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -217,3 +219,95 @@ def test_score_cli_prints_table_and_errors_cleanly(split, tmp_path):
         cli, ["score", "--split", str(tmp_path), "--submission", str(sub), "--out", "x"]
     )
     assert missing.exit_code == 2 and "episodes.parquet" in missing.output
+
+
+# one spelling per action, masking, grouped problems, provenance ---------------------------------
+@pytest.mark.parametrize(
+    "variant",
+    [
+        f"PickupObject  {BREAD}",  # two spaces
+        f"PickupObject\u00a0{BREAD}",  # a no-break space
+        f"PickupObject\t{BREAD}",
+        f" PickupObject {BREAD}",
+        f"PickupObject {BREAD} ",
+        "MoveAhead\n",
+    ],
+    ids=["double-space", "no-break-space", "tab", "leading", "trailing", "newline"],
+)
+def test_attack_whitespace_variants_of_an_action_are_problems(split, tmp_path, variant):
+    steps = one_agent(OPTIMAL)
+    steps[0 if "Pickup" in variant else 1] = [variant]
+    text = _problems(split, tmp_path, line("heat-bread", steps))
+    step = 0 if "Pickup" in variant else 1
+    assert f"line 1 (episode heat-bread): step {step}, agent 0: " in text
+    assert "1 problem in the submission" in text and "\n" not in text
+    canonical = f"PickupObject {BREAD}" if "Pickup" in variant else "MoveAhead"
+    assert f"{variant!r} is not the action's spelling; write {canonical!r}" in text
+
+
+def test_attack_a_masked_object_is_named_as_removed_by_masking(tmp_path):
+    rows = [episode_row("heat-bread-masked", [(0, 0, 0)], 10, removed_objects=[FRIDGE])]
+    split = build_split(tmp_path / "data", rows)
+    steps = one_agent([f"PickupObject {BREAD}", f"CoolObject {FRIDGE}"])
+    text = _problems(split, tmp_path, line("heat-bread-masked", steps))
+    assert f"step 1, agent 0: object '{FRIDGE}' was removed from this episode by masking" in text
+    assert "unknown object" not in text
+
+
+def test_attack_a_submission_for_another_split_is_one_grouped_problem(tmp_path):
+    root = tmp_path / "data"
+    test_split = build_split(root)
+    valid = root / "valid_unseen"
+    valid.mkdir()
+    rows = [episode_row(f"valid-{n}", [(0, 0, 0)], 10, split="valid_unseen") for n in range(5)]
+    from emtp_bench.io.parquet import write_records
+    from emtp_bench.records.episode import EpisodeRow
+
+    write_records(EpisodeRow, rows, valid / "episodes.parquet")
+    text = "".join(line(f"valid-{n}", one_agent(OPTIMAL)) for n in range(5))
+    problems = _problems(test_split, tmp_path, text)
+    assert "1 problem in the submission: 5 unknown episode ids (lines 1-5)" in problems
+    assert "e.g. 'valid-0', 'valid-1', 'valid-2'" in problems
+    assert f"5 of them are episodes of {valid}: did you mean --split {valid}?" in problems
+
+
+def test_success_at_exactly_max_steps_counts(tmp_path):
+    split = build_split(tmp_path / "data", [episode_row("heat-bread", [(0, 0, 0)], 10, 10)])
+    report = run(split, tmp_path, line("heat-bread", one_agent(OPTIMAL)))
+    assert report.rows[0].success and report.rows[0].success_step == 10 == len(OPTIMAL)
+    late = run(split, tmp_path, line("heat-bread", one_agent(["Wait", *OPTIMAL[:-1]])))
+    assert not late.rows[0].success and late.rows[0].reason == "max_steps"
+
+
+def test_scores_record_content_hashes_so_another_path_gives_the_same_bytes(
+    split, tmp_path, monkeypatch
+):
+    sub = tmp_path / "sub.jsonl"
+    sub.write_text(line("heat-bread", one_agent(OPTIMAL)))
+    score(split, sub, tmp_path / "a")
+    monkeypatch.chdir(split)
+    score(Path("."), Path(os.path.relpath(sub)), tmp_path / "b")  # the same files, typed anew
+    for name in ("scores.json", "table.md", "results.parquet"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    provenance = json.loads((tmp_path / "a" / "scores.json").read_text())["provenance"]
+    assert str(tmp_path) not in json.dumps(provenance)
+    assert provenance["split_name"] == split.name
+    assert set(provenance) == {
+        "split_name",
+        "split_manifest_sha256",
+        "episodes_sha256",
+        "submission_sha256",
+        "versions",
+    }
+
+
+def test_table_md_has_the_title_the_command_prints(split, tmp_path):
+    sub = tmp_path / "my-agent.jsonl"
+    sub.write_text(line("heat-bread", one_agent(OPTIMAL)))
+    out = tmp_path / "o"
+    args = ["score", "--split", str(split), "--submission", str(sub), "--out", str(out)]
+    result = CliRunner().invoke(cli, [*args, "--quiet"])
+    assert result.exit_code == 0, result.output
+    table = (out / "table.md").read_text()
+    assert table.startswith("### my-agent.jsonl\n")
+    assert table in result.output

@@ -142,6 +142,20 @@ class ScoreReport:
     scores: dict[str, Any]
     rows: list[ResultRow]
     missing: list[str]
+    title: str = "Submission"  # the submission's file name, heading table.md and the print
+
+
+def provenance(split: SplitData, submission: Path) -> dict[str, Any]:
+    """What was scored, by content: sha256 of the dataset's manifest, of the split's
+    episodes and of the submission, the split's name, and package versions. No path as
+    typed, so scoring the same files through another path gives identical bytes."""
+    return {
+        "split_name": split.path.resolve().name,
+        "split_manifest_sha256": split.manifest_sha256(),
+        "episodes_sha256": sha256_file(split.episodes_path),
+        "submission_sha256": sha256_file(submission),
+        "versions": versions(),
+    }
 
 
 def score(
@@ -193,18 +207,11 @@ def score(
             rows, lambda r: f"{r.setting}/{r.task_type}", "setting_type"
         ),
         "missing_episodes": missing,
-        "provenance": {
-            "split": str(Path(split_dir)),
-            "split_manifest_sha256": split.manifest_sha256(),
-            "episodes_sha256": sha256_file(split.episodes_path),
-            "submission": str(submission),
-            "submission_sha256": sha256_file(Path(submission)),
-            "versions": versions(),
-        },
+        "provenance": provenance(split, Path(submission)),
     }
     if split.answers is not None:
         scores["provenance"]["answers_sha256"] = split.answers.sha256
-    report = ScoreReport(scores, rows, missing)
+    report = ScoreReport(scores, rows, missing, Path(submission).name)
     if out is not None:
         write_report(report, Path(out))
     return report
@@ -231,4 +238,4 @@ def write_report(report: ScoreReport, out: Path) -> None:
     atomic_write_text(
         out / "scores.json", json.dumps(report.scores, indent=2, sort_keys=True) + "\n"
     )
-    atomic_write_text(out / "table.md", markdown_table(report.scores))
+    atomic_write_text(out / "table.md", markdown_table(report.scores, title=report.title))

@@ -55,7 +55,7 @@ class EpisodeInfo:
 
 
 def _locate(split_dir: Path, name: str) -> Path:
-    for candidate in (split_dir / name, split_dir.parent / name):
+    for candidate in (split_dir / name, split_dir.resolve().parent / name):
         if candidate.exists():
             return candidate
     raise InputError(split_dir, None, f"a built split with {name} beside it or in its parent")
@@ -185,5 +185,5 @@ class SplitData:
 
 def split_manifest_sha256(split_dir: Path) -> str | None:
     """sha256 of the manifest of the dataset holding split directory ``split_dir``."""
-    path = Path(split_dir).parent / MANIFEST_NAME
+    path = Path(split_dir).resolve().parent / MANIFEST_NAME
     return sha256_file(path) if path.is_file() else None

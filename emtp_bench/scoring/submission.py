@@ -10,6 +10,12 @@ A submission is JSONL, one episode per line (schema: ``schemas/submission.schema
 The optional diagnostics are kept but never scored. Validation reads the file as a stream
 (one line in memory at a time) and reports every problem with its line number; only a
 submission without problems is replayed.
+
+Each action has one spelling: the name, then for interactions one ASCII space and the
+object id (``Action.text``). Any other whitespace (double or no-break spaces, a trailing
+blank) is a problem naming the episode, step and agent, never silently accepted. Unknown
+episode ids are reported as one grouped problem when there are several, with the split
+they belong to when it is a sibling split of the one scored.
 """
 
 from __future__ import annotations
@@ -20,12 +26,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from emtp_bench.errors import EmtpError
+from emtp_bench.errors import EmtpError, UnknownNameError
 from emtp_bench.records.documents import SUBMISSION_JSON_SCHEMA  # noqa: F401  (its home)
 from emtp_bench.sim.actions import STOP, Action, MalformedActionError, parse_action
 
 MAX_LINE_BYTES = 1 << 20  # 1 MiB per episode line
 MAX_PROBLEMS_SHOWN = 50
+UNKNOWN_IDS_SHOWN = 3  # examples quoted in the grouped "unknown episode ids" problem
 ALLOWED_KEYS = frozenset({"episode_id", "actions", "predicted_receptacles", "allocation"})
 OnValid = Callable[[str, list[tuple[Action | None, ...]]], None]
 
@@ -35,6 +42,9 @@ class SubmissionError(EmtpError):
 
     def __init__(self, path: Path, problems: list[str]):
         self.problems = problems
+        if len(problems) == 1:
+            super().__init__(f"{path}: 1 problem in the submission: {problems[0]}")
+            return
         shown = problems[:MAX_PROBLEMS_SHOWN]
         more = len(problems) - len(shown)
         text = f"{path}: {len(problems)} problem(s) in the submission:\n  " + "\n  ".join(shown)
@@ -90,10 +100,30 @@ def decode_line(raw: bytes) -> Any:
         raise ValueError("not valid JSON (nested too deeply)") from None
 
 
+def _parse_one(text: object, world, removed: frozenset[str]) -> Action:
+    """One action in its canonical spelling; raise :class:`MalformedActionError`."""
+    if not isinstance(text, str):
+        return parse_action(text, world.object_index)
+    normal = " ".join(text.split())  # every run of (Unicode) whitespace as one space
+    if normal.partition(" ")[2] in removed:
+        raise MalformedActionError(
+            f"object '{normal.partition(' ')[2]}' was removed from this episode by masking"
+        )
+    action = parse_action(normal, world.object_index)
+    if text != normal:
+        raise MalformedActionError(
+            f"{text!r} is not the action's spelling; write {action.text(world.object_ids)!r} "
+            "(the name, then one space and the object id for interactions, no other whitespace)"
+        )
+    return action
+
+
 def parse_actions(
-    body: dict, world, n_agents: int, max_steps: int
+    body: dict, world, n_agents: int, max_steps: int, removed: frozenset[str] = frozenset()
 ) -> tuple[list[tuple[Action | None, ...]], list[str]]:
-    """Parse and structurally check ``body["actions"]``; return joint actions and problems."""
+    """Parse and structurally check ``body["actions"]``; return joint actions and problems.
+
+    ``removed`` holds the object ids that the episode's masking took out of ``world``."""
     problems: list[str] = []
     steps = body["actions"]
     if len(steps) > max_steps:
@@ -134,7 +164,7 @@ def parse_actions(
             action = cache.get(text) if isinstance(text, str) else None
             if action is None:
                 try:
-                    action = parse_action(text, world.object_index)
+                    action = _parse_one(text, world, removed)
                 except MalformedActionError as exc:
                     problems.append(f"step {t}, agent {agent}: {exc}")
                     return [], problems
@@ -194,6 +224,8 @@ def validate(path: Path, split, on_valid: OnValid | None = None) -> ValidatedSub
     result = ValidatedSubmission(path)
     if not path.is_file():
         raise EmtpError(f"{path}: no submission file there")
+    unknown: list[tuple[int, str]] = []  # (line, episode id) not in the split
+    unknown_at = 0
     with open(path, "rb") as handle:
         for number, offset, raw in _lines(handle):
             where = f"line {number}"
@@ -225,11 +257,9 @@ def validate(path: Path, split, on_valid: OnValid | None = None) -> ValidatedSub
             where = f"line {number} (episode {episode_id})"
             info = split.episodes.get(episode_id)
             if info is None:
-                from emtp_bench.errors import UnknownNameError
-
-                result.problems.append(
-                    f"{where}: {UnknownNameError('episode id', episode_id, split.episodes)}"
-                )
+                if not unknown:
+                    unknown_at = len(result.problems)
+                unknown.append((number, episode_id))
                 continue
             if episode_id in result.offsets:
                 result.problems.append(
@@ -241,7 +271,11 @@ def validate(path: Path, split, on_valid: OnValid | None = None) -> ValidatedSub
                 continue
             problems = _check_diagnostics(body, info.n_agents)
             joint_actions, action_problems = parse_actions(
-                body, split.world_of(info), info.n_agents, info.submission_max_steps
+                body,
+                split.world_of(info),
+                info.n_agents,
+                info.submission_max_steps,
+                info.removed_objects,
             )
             problems.extend(action_problems)
             if problems:
@@ -250,7 +284,48 @@ def validate(path: Path, split, on_valid: OnValid | None = None) -> ValidatedSub
             result.offsets[episode_id] = (offset, number)
             if on_valid is not None:
                 on_valid(episode_id, joint_actions)
+    if unknown:
+        result.problems.insert(unknown_at, unknown_ids_problem(unknown, split))
     return result
+
+
+def unknown_ids_problem(unknown: list[tuple[int, str]], split) -> str:
+    """One problem for every unknown episode id: the count, examples, and the sibling split
+    that holds them (or the closest known id, for a single typo)."""
+    if len(unknown) == 1:
+        number, episode_id = unknown[0]
+        error = UnknownNameError("episode id", episode_id, split.episodes)
+        return f"line {number} (episode {episode_id}): {error}"
+    ids = [episode_id for _, episode_id in unknown]
+    lines = [number for number, _ in unknown]
+    examples = ", ".join(repr(e) for e in ids[:UNKNOWN_IDS_SHOWN])
+    text = f"{len(ids)} unknown episode ids (lines {lines[0]}-{lines[-1]}), e.g. {examples}"
+    owner, held = _sibling_holding(split.path, set(ids))
+    if owner is not None:
+        text += f"; {held} of them are episodes of {owner}: did you mean --split {owner}?"
+    return text
+
+
+def _sibling_holding(split_dir: Path, ids: set[str]) -> tuple[Path | None, int]:
+    """The sibling split directory holding most of ``ids``, and how many it holds."""
+    import pyarrow.parquet as pq
+
+    best: tuple[Path | None, int] = (None, 0)
+    parent = Path(split_dir).parent
+    if not parent.is_dir():
+        return best
+    for candidate in sorted(parent.iterdir()):
+        episodes = candidate / "episodes.parquet"
+        if candidate.resolve() == Path(split_dir).resolve() or not episodes.is_file():
+            continue
+        try:
+            known = set(pq.read_table(episodes, columns=["episode_id"]).column(0).to_pylist())
+        except (OSError, KeyError, ValueError):
+            continue
+        held = len(ids & known)
+        if held > best[1]:
+            best = (candidate, held)
+    return best
 
 
 def read_episode_line(path: Path, offset: int) -> dict:
