@@ -120,6 +120,74 @@ def test_validate_names_a_missing_file(dataset, tmp_path):
     assert "rules.json: listed in the manifest but missing" in result.output
 
 
+def edit_manifest(copy: Path, change) -> None:
+    body = json.loads((copy / "manifest.json").read_text())
+    change(body)
+    (copy / "manifest.json").write_text(json.dumps(body, indent=2, sort_keys=True) + "\n")
+
+
+@pytest.mark.parametrize(
+    ("change", "expected"),
+    [
+        (
+            lambda m: m["files"]["train/tasks.parquet"].update(rows=999),
+            "rows, the manifest says 999",
+        ),
+        (
+            lambda m: m["files"]["scenes.parquet"].update(bytes=1),
+            "scenes.parquet: 'bytes' is 1 in the manifest, the file has ",
+        ),
+        (
+            lambda m: m["files"]["rules.json"].update(sha256="0" * 64),
+            "rules.json: sha256 differs from the manifest (000000000000... in the manifest",
+        ),
+        (
+            lambda m: m["files"]["valid_unseen/episodes.parquet"].update(schema_sha256="0" * 64),
+            "valid_unseen/episodes.parquet: 'schema_sha256' differs from the manifest",
+        ),
+        (
+            lambda m: m["provenance"]["episodes"].update(test_unseen=1),
+            "manifest.json: provenance field 'episodes.test_unseen' is 1, the dataset has ",
+        ),
+        (
+            lambda m: m["provenance"]["tasks"].update(train=0),
+            "provenance field 'tasks.train' is 0, the dataset has ",
+        ),
+        (
+            lambda m: m["provenance"]["scenes"].update(valid_unseen=99),
+            "provenance field 'scenes.valid_unseen' is 99, the dataset has ",
+        ),
+        (
+            lambda m: m["provenance"].update(seed=7),
+            "provenance field 'seed' is 7, recipe.yaml gives 0",
+        ),
+        (
+            lambda m: m["provenance"].update(recipe_hash="f" * 64),
+            "provenance field 'recipe_hash' is 'ffff",
+        ),
+        (
+            lambda m: m["provenance"].update(kb_manifest_sha256="0" * 64),
+            "provenance field 'kb_manifest_sha256' differs from kb/manifest.json",
+        ),
+    ],
+    ids=["rows", "bytes", "sha256", "schema", "episodes", "tasks", "scenes", "seed", "hash", "kb"],
+)
+def test_validate_names_the_hand_edited_manifest_field(dataset, tmp_path, change, expected):
+    copy = copy_build(dataset, tmp_path)
+    edit_manifest(copy, change)
+    result = invoke("validate", copy)
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert f"{copy}: 1 problem(s):" in result.output
+    assert expected in result.output, result.output
+
+
+def test_every_parquet_file_has_a_schema_fingerprint(dataset):
+    manifest = Manifest.read(dataset)
+    parquet = [rel for rel in manifest.files if rel.endswith(".parquet")]
+    assert parquet and all(len(manifest.files[rel]["schema_sha256"]) == 64 for rel in parquet)
+
+
 # scoring the expert -------------------------------------------------------------------------
 @pytest.mark.parametrize("split", SPLITS)
 def test_expert_submission_scores_exactly_one(dataset, tmp_path, split):

@@ -112,5 +112,8 @@ def test_manifest_records_and_verifies(tmp_path):
     assert again.files["t.parquet"]["rows"] == 2
     assert again.verify(tmp_path) == []
     path.write_bytes(b"tampered")
-    assert again.verify(tmp_path) == ["t.parquet: sha256 differs from the manifest"]
+    problems = again.verify(tmp_path)
+    assert problems[0].startswith("t.parquet: sha256 differs from the manifest")
+    assert problems[1].startswith("t.parquet: 'bytes' is ")
+    assert problems[2].startswith("t.parquet: not a readable Parquet file")
     assert manifest.to_json() == Manifest.read(tmp_path).to_json()

@@ -1,6 +1,9 @@
-"""Manifests: what a directory of outputs holds (row counts, sha256, versions).
+"""Manifests: what a directory of outputs holds (row counts, sizes, sha256, schema
+fingerprints, versions).
 
-A manifest has no timestamps, so two identical builds give identical manifests.
+A manifest has no timestamps, so two identical builds give identical manifests. Every
+recorded file fact can be recomputed from the file: :meth:`Manifest.verify` does, and
+names the field that differs.
 """
 
 from __future__ import annotations
@@ -25,6 +28,21 @@ def sha256_file(path: Path) -> str:
         for chunk in iter(lambda: handle.read(1 << 20), b""):
             digest.update(chunk)
     return digest.hexdigest()
+
+
+def schema_fingerprint(path: Path) -> str:
+    """sha256 of a Parquet file's Arrow schema (names, types, nullability; no metadata)."""
+    import pyarrow.parquet as pq
+
+    schema = pq.read_schema(path).remove_metadata()
+    return hashlib.sha256(schema.serialize().to_pybytes()).hexdigest()
+
+
+def parquet_rows(path: Path) -> int:
+    """Number of rows of a Parquet file, from its footer."""
+    import pyarrow.parquet as pq
+
+    return pq.ParquetFile(path).metadata.num_rows
 
 
 def versions() -> dict[str, str]:
@@ -62,6 +80,8 @@ class Manifest:
         entry: dict[str, Any] = {"sha256": sha256_file(path), "bytes": Path(path).stat().st_size}
         if rows is not None:
             entry["rows"] = int(rows)
+        if Path(path).suffix == ".parquet":
+            entry["schema_sha256"] = schema_fingerprint(path)
         self.files[rel] = entry
 
     def to_json(self) -> str:
@@ -98,12 +118,51 @@ class Manifest:
         )
 
     def verify(self, root: Path) -> list[str]:
-        """Problems found comparing the manifest with the files on disk (empty if none)."""
+        """Problems found comparing the manifest with the files on disk (empty if none):
+        each recorded field (sha256, bytes, rows, schema_sha256) recomputed and named when
+        it differs."""
         problems = []
         for rel, entry in sorted(self.files.items()):
             path = Path(root) / rel
             if not path.is_file():
                 problems.append(f"{rel}: listed in the manifest but missing")
-            elif sha256_file(path) != entry["sha256"]:
-                problems.append(f"{rel}: sha256 differs from the manifest")
+                continue
+            problems += [f"{rel}: {p}" for p in _entry_problems(path, entry)]
         return problems
+
+
+def _short(digest: object) -> str:
+    return str(digest)[:12] + "..."
+
+
+def _entry_problems(path: Path, entry: dict[str, Any]) -> list[str]:
+    problems = []
+    digest = sha256_file(path)
+    if digest != entry.get("sha256"):
+        problems.append(
+            f"sha256 differs from the manifest ({_short(entry.get('sha256'))} in the manifest, "
+            f"{_short(digest)} on disk)"
+        )
+    size = path.stat().st_size
+    if "bytes" in entry and entry["bytes"] != size:
+        problems.append(f"'bytes' is {entry['bytes']} in the manifest, the file has {size}")
+    if "rows" not in entry and "schema_sha256" not in entry:
+        return problems
+    import pyarrow as pa
+
+    try:
+        rows, fingerprint = parquet_rows(path), schema_fingerprint(path)
+    except (pa.ArrowException, OSError) as exc:
+        problems.append(
+            f"not a readable Parquet file ({type(exc).__name__}), so 'rows' and the "
+            "schema cannot be checked"
+        )
+        return problems
+    if "rows" in entry and entry["rows"] != rows:
+        problems.append(f"{rows} rows, the manifest says {entry['rows']}")
+    if "schema_sha256" in entry and entry["schema_sha256"] != fingerprint:
+        problems.append(
+            "'schema_sha256' differs from the manifest (the file's columns or their types "
+            "are not those it was written with)"
+        )
+    return problems

@@ -1,20 +1,21 @@
-"""Check a built dataset or a public release: files against the manifest (sha256 and row
-counts), tables against their schemas, demonstrations against episodes, and no scene in two
-splits. A release's withheld splits hold only public episodes (no tasks, no
-demonstrations). Every problem is collected and reported at once."""
+"""Check a built dataset or a public release: every file fact of the manifest (sha256,
+size, rows, schema fingerprint) and every provenance figure that can be recomputed (recipe
+name, version, hash and seed from the copied recipe, the KB manifest's sha256, scenes, tasks
+and episodes per split), tables against their schemas, demonstrations against episodes, and
+no scene in two splits. A release's withheld splits hold only public episodes (no tasks, no
+demonstrations). Every problem is collected, names the field that differs, and is reported
+at once."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import pyarrow.parquet as pq
-
 from emtp_bench.errors import EmtpError
-from emtp_bench.io.manifest import Manifest
+from emtp_bench.io.manifest import MANIFEST_NAME, Manifest, sha256_file
 from emtp_bench.io.parquet import read_table
 from emtp_bench.pipeline.layout import SPLIT_TABLES
-from emtp_bench.pipeline.recipe import SPLIT_NAMES
+from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
 from emtp_bench.pipeline.splits import check_leakage
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
 from emtp_bench.records.release import PublicEpisodeRow
@@ -41,23 +42,6 @@ def _read(path: Path, cls, problems: list[str]):
         return None
 
 
-def _row_counts(directory: Path, manifest: Manifest) -> list[str]:
-    """Parquet files whose row count differs from the manifest's."""
-    problems = []
-    for rel, entry in sorted(manifest.files.items()):
-        path = directory / rel
-        if "rows" not in entry or not rel.endswith(".parquet") or not path.is_file():
-            continue
-        try:
-            rows = pq.read_metadata(path).num_rows
-        except (OSError, ValueError) as exc:
-            problems.append(f"{rel}: not a readable Parquet file ({exc})")
-            continue
-        if rows != entry["rows"]:
-            problems.append(f"{rel}: {rows} rows, the manifest says {entry['rows']}")
-    return problems
-
-
 def _public_split(directory: Path, split: str, problems: list[str]):
     """A release's withheld split: public episodes only."""
     for name in ("tasks", "demonstrations"):
@@ -70,10 +54,11 @@ def validate_dataset(directory: Path) -> int:
     """Number of files checked; raise :class:`DatasetInvalid` listing every problem."""
     directory = Path(directory)
     manifest = Manifest.read(directory)
-    problems = manifest.verify(directory) + _row_counts(directory, manifest)
+    problems = manifest.verify(directory)
     withheld = set(manifest.provenance.get("withheld", [])) if manifest.kind == "release" else set()
     scenes = _read(directory / "scenes.parquet", SceneRow, problems)
     episode_scenes: dict[str, set[str]] = {}
+    counted: dict[str, dict[str, int]] = {"tasks": {}, "episodes": {}, "scenes": {}}
     for split in SPLIT_NAMES:
         if split in withheld:
             public = _public_split(directory, split, problems)
@@ -84,6 +69,9 @@ def validate_dataset(directory: Path) -> int:
             name: _read(directory / split / f"{name}.parquet", TABLE_TYPES[name], problems)
             for name in SPLIT_TABLES
         }
+        for name in ("tasks", "episodes"):
+            if tables[name] is not None:
+                counted[name][split] = tables[name].num_rows
         episodes, demos = tables["episodes"], tables["demonstrations"]
         if episodes is not None and demos is not None:
             eps = episodes.column("episode_id").to_pylist()
@@ -99,6 +87,10 @@ def validate_dataset(directory: Path) -> int:
     except (OSError, ValueError) as exc:
         problems.append(f"{directory / 'splits.json'}: expected scene id -> split JSON ({exc})")
         assignment = None
+    if assignment is not None:
+        for split in SPLIT_NAMES:
+            counted["scenes"][split] = sum(1 for s in assignment.values() if s == split)
+    problems += provenance_problems(directory, manifest, counted)
     if assignment is not None and scenes is not None:
         houses = [Scene.from_row(r) for r in scenes.to_pylist() if r["members"]]
         try:
@@ -120,3 +112,44 @@ def validate_dataset(directory: Path) -> int:
     if problems:
         raise DatasetInvalid(directory, problems)
     return len(manifest.files)
+
+
+def provenance_problems(
+    directory: Path, manifest: Manifest, counted: dict[str, dict[str, int]]
+) -> list[str]:
+    """Provenance figures of the manifest that differ from what the dataset holds."""
+    where = f"{MANIFEST_NAME}: provenance field"
+    recorded = manifest.provenance
+    problems = []
+    for figure, per_split in counted.items():
+        for split, value in sorted(per_split.items()):
+            claimed = recorded.get(figure, {}).get(split)
+            if claimed is not None and claimed != value:
+                source = "splits.json" if figure == "scenes" else f"{split}/{figure}.parquet"
+                problems.append(
+                    f"{where} '{figure}.{split}' is {claimed}, the dataset has {value} ({source})"
+                )
+    kb_manifest = directory / "kb" / MANIFEST_NAME
+    if (
+        "kb_manifest_sha256" in recorded
+        and kb_manifest.is_file()
+        and recorded["kb_manifest_sha256"] != sha256_file(kb_manifest)
+    ):
+        problems.append(f"{where} 'kb_manifest_sha256' differs from kb/{MANIFEST_NAME}")
+    recipe_path = directory / "recipe.yaml"
+    if recipe_path.is_file():
+        try:
+            recipe = load_recipe(recipe_path)
+        except EmtpError as exc:
+            return [*problems, str(exc)]
+        for key, value in (
+            ("recipe", recipe.name),
+            ("recipe_version", recipe.version),
+            ("recipe_hash", recipe.hash),
+            ("seed", recipe.seed),
+        ):
+            if key in recorded and recorded[key] != value:
+                problems.append(
+                    f"{where} '{key}' is {recorded[key]!r}, recipe.yaml gives {value!r}"
+                )
+    return problems
