@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -70,6 +71,7 @@ def places(tmp_path_factory) -> dict[str, str]:
     return {
         "dataset": str(dataset),
         "split": str(split),
+        "episode": json.loads(expert.read_text().splitlines()[0])["episode_id"],
         "valid": str(dataset / "valid_unseen"),
         "scenes": str(dataset / "scenes.parquet"),
         "recipe": str(TINY),
@@ -91,8 +93,8 @@ CASES: list[tuple[str, str, tuple[str, ...]]] = [
     ("emtp-bench", "build --recipe {recipe} --out {file}", ("'--out'", "is a file")),
     ("emtp-bench", "build --recipe {recipe} --out {file}/sub", ("'--out'", "is a file, so")),
     ("emtp-bench", "build --recipe {recipe} --out {read_only}/out", ("{read_only}",)),
-    ("emtp-bench", "build --recipe {missing}", ("'--recipe'", "does not exist")),
-    ("emtp-bench", "build --recipe {empty}", ("'--recipe'", "is a directory")),
+    ("emtp-bench", "build --recipe {missing}", ("{missing}", "shipped recipe")),
+    ("emtp-bench", "build --recipe {empty}", ("{empty}", "recipe")),
     ("emtp-bench", "build --recipe {recipe} --workers 0", ("'--workers'", "1<=x<=64")),
     ("emtp-bench", "build --recipe {recipe} --workers -3", ("'--workers'", "1<=x<=64")),
     ("emtp-bench", "build --recipe {recipe} --alfred {missing}", ("ALFRED checkout",)),
@@ -142,6 +144,21 @@ CASES: list[tuple[str, str, tuple[str, ...]]] = [
     ("emtp-bench", "render scene x --scenes {scenes} --dpi 10", ("'--dpi'",)),
     ("emtp-bench", "render episode x --split {missing}", ("{missing}",)),
     ("emtp-bench", "render episode nope --split {split} --out {missing}.png", ("nope",)),
+    (
+        "emtp-bench",
+        "render rollout --split {split} --submission {missing} --episode {episode}",
+        ("{missing}",),
+    ),
+    (
+        "emtp-bench",
+        "render rollout --split {split} --submission {expert} --episode nope",
+        ("nope",),
+    ),
+    # release, compare
+    ("emtp-bench", "release --dataset {missing} --out r --answers k.parquet", ("{missing}",)),
+    ("emtp-bench", "release --dataset {dataset} --out {file} --answers k.parquet", ("{file}",)),
+    ("emtp-bench", "compare {missing}", ("{missing}", "scores.json")),
+    ("emtp-bench", "compare {empty} --metric XX", ("'--metric'", "'XX' is not one of")),
     # scenes
     ("emtp-bench", "scenes import --alfred {missing} --out o.parquet", ("not a directory",)),
     ("emtp-bench", "scenes import --alfred {empty} --out {empty}", ("'--out'",)),
@@ -183,6 +200,8 @@ CASES: list[tuple[str, str, tuple[str, ...]]] = [
     ("emtp-agents", "suite --split {split} --runs r --agents random,random", ("named twice",)),
     ("emtp-agents", "suite --split {split} --runs r --workers 0", ("'--workers'",)),
     ("emtp-agents", "suite --split {split} --runs {read_only}/runs", ("{read_only}",)),
+    ("emtp-agents", "learn export --split {missing} --out o", ("{missing}",)),
+    ("emtp-agents", "learn train --data {missing} --out m", ("{missing}",)),
     ("emtp-agents", "report --split {split} --runs {missing}", ("'--runs'", "does not exist")),
     ("emtp-agents", "report --split {split} --runs {runs}", ("'--runs'", "no submissions")),
     ("emtp-agents", "report --split {file} --runs {runs}", ("'--split'", "is a file")),
@@ -239,7 +258,9 @@ def test_every_help_has_an_example_and_a_version(program):
         result = CliRunner().invoke(cli, [*command.split(), "--help"], prog_name=program)
         assert result.exit_code == 0, result.output
         assert f"Usage: {program} {command}".rstrip() in result.output
-        assert f"Example: {program} " in result.output, f"{program} {command}: no example"
+        assert re.search(rf"Example:\s+{program} ", result.output), (
+            f"{program} {command}: no example"
+        )
 
 
 def test_alfred_for_a_recipe_that_does_not_use_it_warns(places, tmp_path):

@@ -30,7 +30,10 @@ from emtp_bench.scoring.report import HEADLINE
     "--out", type=click.Path(path_type=Path), default=None, help="Also write the table here."
 )
 def compare_command(scores: tuple[Path, ...], metric: str, fmt: str, out: Path | None) -> None:
-    """Rank score reports (directories written by `emtp-bench score`) into a leaderboard."""
+    """Rank score reports (directories written by `emtp-bench score`) into a leaderboard.
+
+    Example: emtp-bench compare scores/dtd-dta scores/random --metric SR@2L
+    """
     from emtp_bench.io.atomic import atomic_write_text
     from emtp_bench.scoring.compare import csv_text, leaderboard, markdown, read_report
 

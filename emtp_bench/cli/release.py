@@ -32,7 +32,11 @@ from emtp_bench.pipeline.recipe import SPLIT_NAMES
     help="Splits whose answers go to the key (repeat the option for several).",
 )
 def release_command(dataset: Path, out: Path, answers: Path, withhold: tuple[str, ...]) -> None:
-    """Export a public release (answers withheld) and its private answer key."""
+    """Export a public release (answers withheld) and its private answer key.
+
+    Example: emtp-bench release --dataset out/default --out release/default --answers
+    answers/default.parquet
+    """
     from emtp_bench.release.export import release
 
     report = release(dataset, out, answers, withhold)

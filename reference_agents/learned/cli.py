@@ -17,11 +17,15 @@ from emtp_bench import EmtpError
 
 
 def _fail(exc: EmtpError) -> None:
-    click.echo(f"error: {exc}", err=True)
+    click.echo(f"Error: {exc}", err=True)
     raise SystemExit(getattr(exc, "exit_code", 2))
 
 
-@click.group(name="learn", help="Training data and the learned planner.")
+@click.group(
+    name="learn",
+    help="Training data and the learned planner.\n\nExample: emtp-agents learn export "
+    "--split out/default/train --out samples/train",
+)
 def learn() -> None:
     pass
 
@@ -33,7 +37,10 @@ def learn() -> None:
 @click.option("--limit", default=None, type=int, help="only the first K episodes")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def export_command(split_dir: str, out: str, shard_size: int, limit: int | None, quiet: bool):
-    """Replay every expert demonstration of a split into sub-goal training samples."""
+    """Replay every expert demonstration of a split into sub-goal training samples.
+
+    Example: emtp-agents learn export --split out/default/train --out samples/train
+    """
     from reference_agents.learned.export import export_split
 
     try:
@@ -56,7 +63,10 @@ def export_command(split_dir: str, out: str, shard_size: int, limit: int | None,
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--quiet", is_flag=True, help="no progress")
 def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, quiet):
-    """Train the learned planner on exported samples (Easy episodes only)."""
+    """Train the learned planner on exported samples (Easy episodes only).
+
+    Example: emtp-agents learn train --data samples/train --out models/learned --epochs 10
+    """
     try:
         import torch  # noqa: F401
     except ImportError:
