@@ -166,7 +166,7 @@ def _summary_line(summary) -> str:
 )
 @click.option(
     "--model",
-    type=InputDirectory(),
+    type=click.Path(path_type=Path),
     default=None,
     help="With --agent learned: a model directory written by 'emtp-agents learn train'.",
 )

@@ -1,7 +1,8 @@
 """The Python examples of README.md and docs/*.md run as written.
 
 Each ```python block runs in a fresh namespace, in a directory where ``out/default`` is a
-tiny build (the examples name the default build's paths). Lines that only show a result
+tiny build and ``release/default`` its release (the examples name the default build's
+paths). Lines that only show a result
 (comments) are left as they are.
 """
 
@@ -11,7 +12,10 @@ import re
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 from tiny_build import tiny_build
+
+from emtp_bench.cli.main import cli
 
 REPO = Path(__file__).resolve().parents[1]
 # docs/environment.md has its own test, beside the environment's (tests/test_sim_env.py)
@@ -44,6 +48,9 @@ def workdir(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("docs-examples")
     (root / "out").mkdir()
     (root / "out" / "default").symlink_to(dataset, target_is_directory=True)
+    args = ["release", "--dataset", str(dataset), "--out", str(root / "release" / "default")]
+    result = CliRunner().invoke(cli, [*args, "--answers", str(root / "answers.parquet")])
+    assert result.exit_code == 0, result.output  # release/default, as docs/release.md names it
     return root
 
 

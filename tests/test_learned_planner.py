@@ -134,22 +134,24 @@ def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
     assert done.value.code == 0
     assert "valid receptacle_accuracy" in capsys.readouterr().out
     out = tmp_path / "learned.jsonl"
-    agents_main(
-        [
-            "run",
-            "--agent",
-            "learned",
-            "--model",
-            str(model_dir),
-            "--split",
-            str(dataset / "test_unseen"),
-            "--out",
-            str(out),
-            "--limit",
-            "6",
-            "--quiet",
-        ]
-    )
+    with pytest.raises(SystemExit) as ran:  # a click command exits, 0 on success
+        agents_main(
+            [
+                "run",
+                "--agent",
+                "learned",
+                "--model",
+                str(model_dir),
+                "--split",
+                str(dataset / "test_unseen"),
+                "--out",
+                str(out),
+                "--limit",
+                "6",
+                "--quiet",
+            ]
+        )
+    assert ran.value.code == 0
     checked = validate(out, SplitData(dataset / "test_unseen"))
     assert checked.problems == []
     assert len(out.read_text().splitlines()) == 6

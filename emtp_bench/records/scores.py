@@ -105,23 +105,25 @@ SCORES_JSON_SCHEMA: dict[str, Any] = {
         "provenance": {
             "type": "object",
             "additionalProperties": False,
+            "description": "what was scored, by content (no path as typed)",
             "required": [
-                "split",
+                "split_name",
                 "split_manifest_sha256",
                 "episodes_sha256",
-                "submission",
                 "submission_sha256",
                 "versions",
             ],
             "properties": {
-                "split": {"type": "string", "description": "the split directory scored"},
+                "split_name": {
+                    "type": "string",
+                    "description": "the name of the split directory scored (e.g. test_unseen)",
+                },
                 "split_manifest_sha256": {"anyOf": [_SHA, {"type": "null"}]},
                 "episodes_sha256": _SHA,
                 "answers_sha256": {
                     **_SHA,
                     "description": "the private answer key, when a public split was scored",
                 },
-                "submission": {"type": "string"},
                 "submission_sha256": _SHA,
                 "versions": {"type": "object", "additionalProperties": {"type": "string"}},
             },
