@@ -233,7 +233,9 @@ def test_bad_input_is_one_error_line(places, tmp_path, monkeypatch, program, tem
 
 def _commands(group: click.Group, prefix: str = "") -> list[str]:
     out = []
-    for name, command in group.commands.items():
+    ctx = click.Context(group)
+    for name in group.list_commands(ctx):
+        command = group.get_command(ctx, name)
         path = f"{prefix}{name}"
         if isinstance(command, click.Group):
             out += _commands(command, path + " ")

@@ -1,48 +1,58 @@
-"""Entry point of the ``emtp-bench`` command."""
+"""Entry point of the ``emtp-bench`` command.
+
+Each command's module is imported only when the command is looked up (inside click's
+invocation), so starting the command is quick and a Ctrl-C while the heavy modules load
+(matplotlib, spaCy, pyarrow) still ends in "Aborted!" and exit code 130.
+"""
 
 from __future__ import annotations
+
+import importlib
 
 import click
 
 import emtp_bench
-from emtp_bench.cli.audit import audit_command
-from emtp_bench.cli.build import build_command, expert_command, validate_command
 from emtp_bench.cli.common import CONTEXT_SETTINGS, EmtpGroup
-from emtp_bench.cli.compare import compare_command
-from emtp_bench.cli.kb import kb_group
-from emtp_bench.cli.mine import mine_command
-from emtp_bench.cli.paraphrase import paraphrase_command
-from emtp_bench.cli.release import release_command
-from emtp_bench.cli.render import render_group
-from emtp_bench.cli.scenes import scenes_group
-from emtp_bench.cli.schemas import schemas_group
-from emtp_bench.cli.score import score_command
-from emtp_bench.cli.tasks import tasks_command
+
+#: command name -> "module:attribute" of its click command
+COMMANDS = {
+    "audit": "emtp_bench.cli.audit:audit_command",
+    "build": "emtp_bench.cli.build:build_command",
+    "compare": "emtp_bench.cli.compare:compare_command",
+    "expert": "emtp_bench.cli.build:expert_command",
+    "kb": "emtp_bench.cli.kb:kb_group",
+    "mine": "emtp_bench.cli.mine:mine_command",
+    "paraphrase": "emtp_bench.cli.paraphrase:paraphrase_command",
+    "release": "emtp_bench.cli.release:release_command",
+    "render": "emtp_bench.cli.render:render_group",
+    "scenes": "emtp_bench.cli.scenes:scenes_group",
+    "schemas": "emtp_bench.cli.schemas:schemas_group",
+    "score": "emtp_bench.cli.score:score_command",
+    "tasks": "emtp_bench.cli.tasks:tasks_command",
+    "validate": "emtp_bench.cli.build:validate_command",
+}
 
 
-@click.group(cls=EmtpGroup, context_settings=CONTEXT_SETTINGS)
+class LazyGroup(EmtpGroup):
+    """An :class:`EmtpGroup` whose commands are imported when first looked up."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*super().list_commands(ctx), *COMMANDS})
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in self.commands and name in COMMANDS:
+            module, attribute = COMMANDS[name].split(":")
+            self.add_command(getattr(importlib.import_module(module), attribute), name)
+        return super().get_command(ctx, name)
+
+
+@click.group(cls=LazyGroup, context_settings=CONTEXT_SETTINGS)
 @click.version_option(emtp_bench.__version__, prog_name="emtp-bench")
 def cli() -> None:
     """Build and score a benchmark for embodied multi-agent task planning.
 
     Example: emtp-bench build --recipe recipes/default.yaml --out out
     """
-
-
-cli.add_command(mine_command)
-cli.add_command(kb_group)
-cli.add_command(schemas_group)
-cli.add_command(scenes_group)
-cli.add_command(score_command)
-cli.add_command(render_group)
-cli.add_command(tasks_command)
-cli.add_command(build_command)
-cli.add_command(validate_command)
-cli.add_command(audit_command)
-cli.add_command(expert_command)
-cli.add_command(paraphrase_command)
-cli.add_command(release_command)
-cli.add_command(compare_command)
 
 
 def main() -> None:
