@@ -129,6 +129,7 @@ def alfred_figures(parser: InstructionParser, opts, splits: list[str]) -> list:
     accuracy, rows = evaluate_parser(parser, examples)
     wall = time.perf_counter() - start
     print_accuracy(f"Parser on ALFRED task_desc ({','.join(splits)}), with scene types", accuracy)
+    print_row("all, with scene types", accuracy)
     print(f"  parsed at {len(examples) / wall:.0f} descriptions/s")
     print_row("all, without scene types", evaluate_parser(parser, examples, grounded=False)[0])
     for split in splits:
