@@ -16,6 +16,7 @@ import pytest
 from click.testing import CliRunner, Result
 
 from emtp_bench.cli.main import cli
+from emtp_bench.kb.build import source_digest
 
 ANSI_RESET = "\x1b[0m"
 KB_FILES = [
@@ -166,6 +167,7 @@ def test_mined_followups_placement_rooms_and_manifest(mined):
         "sentences_parsed": 8,
         "floor_plans_mined": ["FloorPlan1", "FloorPlan301"],
         "trajectories_skipped_by_floor_plan": 0,
+        "sources_sha256": source_digest(root, ["train", "valid_seen", "tests_seen"], None),
         "human_evidence": "Housekeep (Kant et al., ECCV 2022; MIT), see human_votes",
     }
 
