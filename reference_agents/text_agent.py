@@ -11,7 +11,8 @@ Its decision is a function of the current observation alone (the text carries th
 3. per chain (an object of the instruction): done when an instance carries the state the
    chosen receptacle gives (and, Type III, lies on the named receptacle), or lies in or on
    the chosen receptacle for put/throw; else the agent holding an instance carries on
-   (heat/cool/clean with, put in, throw away), and an idle agent picks up a known instance;
+   (heat/cool/clean with, put in, throw away), and an idle agent picks up a known instance
+   (instances and receptacles in an agent's sight first: the nearest it knows);
    (a pick-up in progress keeps its agent and instance); when every free agent's hand is
    full, one puts its finished object down first;
 4. agents with nothing to do explore while any room is not fully explored, then wait.
@@ -25,7 +26,6 @@ its object.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.sim.rules import Rules
@@ -114,12 +114,13 @@ class ScriptedPlanner:
                 commands[keeping[0]] = view.agents[keeping[0]].command
                 free.remove(keeping[0])
             else:
-                picks.append(options[0])
-        for name in picks:
-            takers = [w for w in free if f"pick up {name}" in view.agents[w].commands]
-            if takers:
-                commands[takers[0]] = f"pick up {name}"
-                free.remove(takers[0])
+                picks.append(options)
+        for options in picks:
+            taken = self._taker(view, free, options)
+            if taken is not None:
+                who, name = taken
+                commands[who] = f"pick up {name}"
+                free.remove(who)
                 continue
             for who in free:  # only hands full: put down a finished object first
                 agent = view.agents[who]
@@ -135,6 +136,20 @@ class ScriptedPlanner:
             if agent.busy and cmd == agent.command:
                 commands[who] = "continue"
         return commands
+
+    def _taker(self, view: View, free: list[str], options: list[str]) -> tuple[str, str] | None:
+        """Who picks up which instance: a free agent that sees one (the nearest known
+        instances are the ones in sight), else the first free agent that can."""
+        for who in free:
+            agent = view.agents[who]
+            for name in options:
+                if name in agent.sees and f"pick up {name}" in agent.commands:
+                    return who, name
+        for who in free:
+            for name in options:
+                if f"pick up {name}" in view.agents[who].commands:
+                    return who, name
+        return None
 
     def _receptacle(self, view: View, task: TaskModel, slot: int) -> str | None:
         for r in task.slot_ranking(slot):
@@ -189,12 +204,17 @@ class ScriptedPlanner:
         return self._into(agent, obj, receptacle) or self._explore(agent)
 
     def _with(self, agent: AgentFacts, prefix: str, receptacle: str | None) -> str | None:
+        """The listed command ``prefix`` + an instance of ``receptacle``, preferring one
+        the agent sees."""
         if receptacle is None:
             return None
-        for c in agent.commands:
-            if c.startswith(prefix) and c[len(prefix) :].rsplit(" ", 1)[0] == receptacle:
-                return c
-        return None
+        found = [
+            c
+            for c in agent.commands
+            if c.startswith(prefix) and c[len(prefix) :].rsplit(" ", 1)[0] == receptacle
+        ]
+        seen = [c for c in found if c[len(prefix) :] in agent.sees]
+        return (seen or found or [None])[0]
 
     def _into(self, agent: AgentFacts, obj: str, receptacle: str | None) -> str | None:
         if receptacle is None:
@@ -213,11 +233,6 @@ class ScriptedPlanner:
             if c.startswith(f"put {agent.holding} "):
                 return c
         return "wait"
-
-
-@lru_cache(maxsize=8)
-def _planner(kb: KnowledgeBase, rules: Rules, reader: str) -> ScriptedPlanner:
-    return ScriptedPlanner(kb, rules, reader)
 
 
 class ScriptedTextAgent:

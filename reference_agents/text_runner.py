@@ -46,15 +46,12 @@ class TextRunSummary:
         ]
         t = self.totals
         if t.get("calls"):
-            mean = (
-                t["latency_s"] / max(1, t["calls"] - t["replayed"])
-                if t["calls"] > t["replayed"]
-                else 0.0
-            )
+            live = t["calls"] - t["replayed"]
+            mean = t["latency_s"] / live if live else 0.0
             out.append(
                 f"model calls {int(t['calls'])} ({int(t['replayed'])} replayed), tokens "
                 f"{int(t['prompt_tokens'])} prompt + {int(t['completion_tokens'])} completion "
-                f"= {int(t['total_tokens'])}, latency {t['latency_s']:.2f} s in total "
+                f"= {int(t['total_tokens'])}, latency {t['latency_s']:.2f} s "
                 f"({mean:.3f} s per live call)"
             )
         return out

@@ -32,6 +32,7 @@ class AgentFacts:
     command: str
     result: str
     commands: list[str]
+    sees: frozenset[str] = frozenset()  # names in its 'You see:' line
 
 
 @dataclass
@@ -134,6 +135,9 @@ def read(text: str) -> View:
                 current["command"] = m.group(1)
                 current["result"] = m.group(2)
                 current["busy"] = m.group(2).startswith("in progress")
+        elif s.startswith("You see: ") and current is not None:
+            body = s[len("You see: ") :].rstrip(".")
+            current["sees"] = frozenset() if body == "nothing" else frozenset(body.split(", "))
         elif s.startswith("Commands: ") and current is not None:
             current["commands"] = _commands(s)
         elif s.startswith("Messages: ") and s != "Messages: none.":

@@ -73,6 +73,9 @@ def test_every_listed_command_executes_and_every_executed_was_listed(
         decisions = 0
         while env.agents and decisions < 12:
             listed = {i: dict(env.admissible(i)) for i in env.acting()}
+            for i, commands in listed.items():  # the observation lists exactly these
+                line = f"Commands: {'; '.join([*commands.values(), 'say <message>'])}."
+                assert line in observations[env.agent_names[i]].split("\n")
             if decisions % 4 == 0:  # every listed command of agent 0, each on a fork
                 for text in listed.get(0, {}).values():
                     fork = _fork(env)
@@ -182,3 +185,10 @@ def test_submission_line_is_the_low_level_actions(episodes: SplitEpisodes) -> No
     body = json.loads(submission_text(line))
     assert body["episode_id"] == episode_id
     assert all(len(row) == 3 for row in body["actions"])
+
+
+def test_docs_show_the_example_episode(tiny: Path) -> None:
+    from text_doc import example_markdown
+
+    page = (REPO / "docs" / "text.md").read_text(encoding="utf-8")
+    assert example_markdown(tiny) in page

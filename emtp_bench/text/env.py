@@ -45,6 +45,7 @@ from emtp_bench.sim.transition import transition
 from emtp_bench.sim.world import World, displaced_objects, moved_anchors
 from emtp_bench.text import render
 from emtp_bench.text.commands import MESSAGE_LIMIT, Command, ParseError, command_text, parse
+from emtp_bench.text.listing import Listing
 from emtp_bench.text.memory import Memory
 from emtp_bench.text.names import room_names, type_word
 from emtp_bench.text.plans import Explore, GoTo, Plan, Single, Waiting
@@ -97,6 +98,7 @@ class TextEnv:
         self.room_of_room_id = {r.room: n for n, r in enumerate(rooms)}
         room_ids = np.array([self.room_of_room_id.get(int(r), 0) for r in self.views.room])
         self.cell_room = room_ids
+        self.room_of_cell: list[int] = room_ids.tolist()
         self.room_masks = [room_ids == r for r in range(len(rooms))]
         self.room_cells = [int(m.sum()) for m in self.room_masks]
         self.everywhere = np.ones(self.views.n_cells, dtype=bool)
@@ -108,20 +110,29 @@ class TextEnv:
     def memory_of(self, agent: int) -> Memory:
         return self.memories[0 if self.mode == "centralized" else agent]
 
-    def cached(self, key: tuple, make):
-        """A text piece from the per-episode cache (keys carry the versions they depend
-        on: memory, explored cells, object facts)."""
+    def cached(self, key: tuple, make, *args):
+        """A text piece from the per-episode cache, else ``make(*args)`` (keys carry the
+        versions they depend on: memory, explored rooms, object facts)."""
         value = self._text.get(key)
         if value is None:
             if len(self._text) > 20_000:
                 self._text.clear()
-            value = make()
+            value = make(*args)
             self._text[key] = value
         return value
 
+    def displaced_set(self) -> frozenset[int]:
+        return self.cached(("displaced-set", self.facts_version), frozenset, self.displaced())
+
+    def free_list(self) -> list[bool]:
+        """:meth:`free_now` as a list (fast to index one by one)."""
+        return self.cached(("free-list", self.facts_version), lambda: self.free_now().tolist())
+
     def displaced(self) -> tuple[int, ...]:
         """Objects carried or no longer where they started (per object facts)."""
-        return self.cached(("displaced", self.facts_version), lambda: displaced_objects(self.state))
+        if self._displaced[0] != self.facts_version:
+            self._displaced = (self.facts_version, displaced_objects(self.state))
+        return self._displaced[1]
 
     def poses_of(self, k: int) -> np.ndarray:
         """Interaction poses of object ``k`` where it is now (empty while carried)."""
@@ -193,7 +204,10 @@ class TextEnv:
         shared = self.mode == "centralized"
         count = 1 if shared else self.n
         self.memories = [
-            Memory(len(w.object_ids), self.cell_room, len(self.rooms)) for _ in range(count)
+            Memory(len(w.object_ids), self.cell_room, self.room_cells) for _ in range(count)
+        ]
+        self._listings = [
+            Listing(self, m, -1 if shared else i) for i, m in enumerate(self.memories)
         ]
         self.plans: list[Plan | None] = [None] * self.n
         self.wants: list[int] = [-1] * self.n  # the cell each blocked walker waits to enter
@@ -205,6 +219,7 @@ class TextEnv:
         self.executed: list[list[str | None]] = []  # per env step: each agent's command text
         self.facts_version = 0  # bumped whenever an object's place, holder or state changes
         self._text: dict[tuple, object] = {}
+        self._displaced: tuple[int, tuple[int, ...]] = (-1, ())
         self._perceive()
         self.agents = list(self.possible_agents)
         return self._observations(), {name: {} for name in self.agents}
@@ -232,44 +247,80 @@ class TextEnv:
         key_of = self.text.key_of
         return self.cached(("admissible", id(texts)), lambda: {key_of[t]: t for t in texts})
 
+    def listing(self, agent: int) -> Listing:
+        """The known objects and go/pick commands of agent ``agent``'s memory, up to date."""
+        index = 0 if self.mode == "centralized" else agent
+        return self._listings[index].update()
+
     def entries(self, agent: int) -> list[str]:
-        """The admissible commands' texts (cached on what they depend on)."""
-        memory = self.memory_of(agent)
+        """The admissible commands' texts, in the order the observation lists them."""
+        listing = self.listing(agent)
+        held = self.state.agents[agent].held
+        busy = self.plans[agent] is not None
+        memory = listing.memory
         key = (
             "entries",
-            0 if self.mode == "centralized" else agent,
+            id(listing),
             memory.version,
-            memory.explored_version,
+            memory.open_rooms,
             self.facts_version,
-            self.state.agents[agent].held,
-            self.busy(agent),
+            held,
+            busy,
         )
-        return self.cached(key, lambda: self._entries(agent))
+        return self.cached(key, self._entries, listing, held, busy)
+
+    def _entries(self, listing: Listing, held: int, busy: bool) -> list[str]:
+        texts: list[str] = ["continue"] if busy else []
+        texts += listing.go
+        texts += listing.pick if held < 0 else self._held_texts(listing, held)
+        texts += self._explore_items(listing.memory)
+        texts += ["wait", "stop"]
+        return texts
+
+    def commands_line(self, agent: int) -> str:
+        """The observation's 'Commands:' line (the texts of :meth:`entries`, joined)."""
+        listing = self.listing(agent)
+        held = self.state.agents[agent].held
+        parts = ["continue"] if self.plans[agent] is not None else []
+        parts.append(listing.go_block)
+        if held < 0:
+            parts.append(listing.pick_block)
+        else:
+            parts.append("; ".join(self._held_texts(listing, held)))
+        parts.append("; ".join(self._explore_items(listing.memory)))
+        parts.append("wait; stop; say <message>" if self.mode == "decentralized" else "wait; stop")
+        return "Commands: " + "; ".join(p for p in parts if p) + "."
+
+    def _held_texts(self, listing: Listing, held: int) -> list[str]:
+        key = ("held-texts", id(listing), listing.memory.version, self.facts_version, held)
+        return self.cached(key, self._make_held_texts, listing, held)
+
+    def _make_held_texts(self, listing: Listing, held: int) -> list[str]:
+        """Put/heat/cool/clean commands for the held object on the known free receptacles
+        (first-seen order), then throw away when a known garbage can takes it."""
+        index, item_texts, garbage = self.text.held_items(held)
+        position = {k: n for n, k in enumerate(index.tolist())}
+        free = self.free_list()
+        texts: list[str] = []
+        throw = False
+        for k in listing.memory.order:
+            n = position.get(k)
+            if n is None or k == held or not free[k]:
+                continue
+            texts += item_texts[n]
+            throw = throw or garbage[n]
+        if throw:
+            texts.append(self.text.register(f"throw away {self.names[held]}"))
+        return texts
 
     def _allowed(self, agent: int) -> frozenset[str]:
         texts = self.entries(agent)
-        return self.cached(("allowed", id(texts)), lambda: frozenset(texts))
+        return self.cached(("allowed", id(texts)), frozenset, texts)
 
-    def _entries(self, agent: int) -> list[str]:
-        texts: list[str] = ["continue"] if self.busy(agent) else []
-        memory = self.memory_of(agent)
-        held = self.state.agents[agent].held
-        reachable = memory.known & self._free_now()
-        tables = self.text
-        texts += tables.go[reachable].tolist()
-        if held < 0:
-            texts += tables.pick[reachable & tables.pickupable].tolist()
-        else:
-            index, item_texts, garbage = tables.held_items(held)
-            ok = reachable[index] & (index != held)
-            chosen = np.flatnonzero(ok).tolist()
-            for n in chosen:
-                texts += item_texts[n]
-            if any(garbage[n] for n in chosen):
-                texts.append(tables.register(f"throw away {self.names[held]}"))
-        texts += self._explore_items(memory)
-        texts += ["wait", "stop"]
-        return texts
+    def describe(self, k: int, viewer: int) -> str:
+        from emtp_bench.text.render import describe
+
+        return describe(self, k, viewer)
 
     def _canonical(self, cmd: Command) -> str | None:
         """The text an admissible command with ``cmd``'s key is listed as."""
@@ -278,7 +329,7 @@ class TextEnv:
             return None if rec is None else f"put {cmd.obj} {self.preps[rec]} {cmd.rec}"
         return command_text(cmd.verb, cmd.obj, cmd.rec, cmd.room)
 
-    def _free_now(self) -> np.ndarray:
+    def free_now(self) -> np.ndarray:
         """Objects not carried that can be reached where they are now (per object facts)."""
 
         def make() -> np.ndarray:
@@ -291,15 +342,15 @@ class TextEnv:
         return self.cached(("free", self.facts_version), make)
 
     def _explore_items(self, memory: Memory) -> list[str]:
-        def make():
-            open_rooms = [r for r, n in enumerate(self.room_cells) if memory.room_seen[r] < n]
+        open_rooms = memory.open_rooms
+
+        def make() -> list[str]:
             if not open_rooms:
                 return []
-            return ["explore"] + [
-                self.text.register(f"explore {self.rooms[r]}") for r in open_rooms
-            ]
+            named = [self.text.register(f"explore {self.rooms[r]}") for r in open_rooms]
+            return ["explore", *named]
 
-        return self.cached(("explore", id(memory), memory.explored_version), make)
+        return self.cached(("explore", open_rooms), make)
 
     def _placed(self, k: int) -> bool:
         return self.poses_of(k).size > 0
@@ -530,8 +581,9 @@ class TextEnv:
         if done or truncated or stopped_all:
             why = "the instruction is fulfilled" if done else "the episode is over"
             for i in range(self.n):
-                if self.plans[i] is not None:
-                    self.results[i] = f"interrupted: {why}"
+                plan = self.plans[i]
+                if plan is not None:  # a command whose action was the last keeps its result
+                    self.results[i] = plan.result or f"interrupted: {why}"
                     self.plans[i] = None
         if self.mode == "centralized":
             end = done or truncated or stopped_all

@@ -9,14 +9,16 @@ import numpy as np
 class Memory:
     """``known[k]``: object ``k`` has been seen; ``types``: the types seen; ``explored[c]``:
         cell ``c`` was observed from a pose the agent stood in (``room_seen[r]``: how many of
-    room ``r``'s). ``version`` and
+    room ``r``'s; ``open_rooms``: the rooms with cells left to explore). ``version`` and
         ``explored_version`` count the changes of each (they key the text caches)."""
 
-    def __init__(self, n_objects: int, cell_room: np.ndarray, n_rooms: int):
+    def __init__(self, n_objects: int, cell_room: np.ndarray, room_cells: list[int]):
         self.known = np.zeros(n_objects, dtype=bool)
         self.explored = np.zeros(len(cell_room), dtype=bool)
         self.cell_room = cell_room
-        self.room_seen = [0] * n_rooms  # explored cells per room
+        self.room_cells = room_cells
+        self.room_seen = [0] * len(room_cells)  # explored cells per room
+        self.open_rooms = tuple(r for r, n in enumerate(room_cells) if n > 0)
         self.types: set[str] = set()
         self.order: list[int] = []  # objects in the order first seen
         self.version = 0
@@ -34,7 +36,9 @@ class Memory:
         if fresh.any():
             self.explored |= fresh
             self.explored_version += 1
-            for r, count in enumerate(
-                np.bincount(self.cell_room[fresh], minlength=len(self.room_seen))
-            ):
-                self.room_seen[r] += int(count)
+            counts = np.bincount(self.cell_room[fresh], minlength=len(self.room_seen))
+            for r, count in enumerate(counts.tolist()):
+                self.room_seen[r] += count
+            self.open_rooms = tuple(
+                r for r, n in enumerate(self.room_cells) if self.room_seen[r] < n
+            )

@@ -14,16 +14,15 @@ An agent's observation, line by line::
 An object is described by its name, then in brackets, comma-separated: where it is (``on``
 or ``in`` its receptacle, by the receptacle's preposition; ``held by agent_1``), ``moved``
 once an agent has put it somewhere, and its states (``hot``, ``cold``, ``clean``, each with
-the type of what made it so): ``potato 1 (held by you, hot: microwave)``. Known objects are
-separated by semicolons. The centralized planner's observation has the instruction, the
-step, the rooms and the team's known objects once, then one block per agent.
+the type of what made it so): ``potato 1 (held by you, hot: microwave)``. Known objects,
+in the order first seen, are separated by semicolons. The centralized planner's observation
+has the instruction, the step, the rooms and the team's known objects once, then one block
+per agent.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 from emtp_bench.sim.observe import visible_mask
 from emtp_bench.text.names import type_word
@@ -59,44 +58,31 @@ def describe(env: TextEnv, k: int, viewer: int) -> str:
 
 def _rooms(env: TextEnv, agent: int | None) -> str:
     memory = env.memory_of(0 if agent is None else agent)
-    here = -1 if agent is None else int(env.cell_room[env.state.agents[agent].pose >> 2])
-    key = ("rooms", id(memory), memory.explored_version, here)
-    return env.cached(key, lambda: _rooms_text(env, memory, here))
+    here = -1 if agent is None else env.room_of_cell[env.state.agents[agent].pose >> 2]
+    shares = tuple(
+        100 * seen // total if total else 100
+        for seen, total in zip(memory.room_seen, env.room_cells, strict=True)
+    )
+    return env.cached(("rooms", shares, here), _rooms_text, env, shares, here)
 
 
-def _rooms_text(env: TextEnv, memory, here: int) -> str:
+def _rooms_text(env: TextEnv, shares: tuple[int, ...], here: int) -> str:
     out = []
     for r, name in enumerate(env.rooms):
-        total = env.room_cells[r]
-        share = 100 * memory.room_seen[r] // total if total else 100
-        out.append(f"{name} ({'you are here, ' if r == here else ''}{share}% explored)")
+        out.append(f"{name} ({'you are here, ' if r == here else ''}{shares[r]}% explored)")
     return "Rooms: " + ", ".join(out) + "."
 
 
 def _where(env: TextEnv, agent: int) -> str:
     a = env.state.agents[agent]
-    room = env.rooms[int(env.cell_room[a.pose >> 2])]
+    room = env.rooms[env.room_of_cell[a.pose >> 2]]
     held = "nothing" if a.held < 0 else describe(env, a.held, agent)
     return f"in the {room}, holding {held}"
 
 
 def _known(env: TextEnv, agent: int) -> str:
-    memory = env.memory_of(agent)
-    viewer = agent if env.mode == "decentralized" else -1
-    key = ("known", id(memory), memory.version, env.facts_version, viewer)
-    return env.cached(key, lambda: _known_text(env, memory, viewer))
-
-
-def _known_text(env: TextEnv, memory, viewer: int) -> str:
-    items = env.text.start_descriptions[memory.known].tolist()
-    moved = env.displaced()
-    if moved:
-        known = memory.known
-        position = np.cumsum(known) - 1
-        for k in moved:
-            if known[k]:
-                items[position[k]] = describe(env, k, viewer)
-    return "Known objects: " + ("; ".join(items) if items else "none") + "."
+    block = env.listing(agent).known_block
+    return f"Known objects: {block or 'none'}."
 
 
 def _sees(env: TextEnv, agent: int) -> str:
@@ -107,7 +93,7 @@ def _sees(env: TextEnv, agent: int) -> str:
         if text is None:
             text = sights[pose] = _sees_text(env, agent)
         return text
-    return env.cached(("sees", pose, env.facts_version), lambda: _sees_text(env, agent))
+    return env.cached(("sees", pose, env.facts_version), _sees_text, env, agent)
 
 
 def _sees_text(env: TextEnv, agent: int) -> str:
@@ -125,9 +111,7 @@ def _last(env: TextEnv, agent: int) -> str:
 
 
 def _commands(env: TextEnv, agent: int) -> str:
-    texts = env.entries(agent)
-    say = "; say <message>" if env.mode == "decentralized" else ""
-    return env.cached(("commands", id(texts)), lambda: f"Commands: {'; '.join(texts)}{say}.")
+    return env.commands_line(agent)
 
 
 def agent(env: TextEnv, i: int) -> str:

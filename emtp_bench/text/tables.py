@@ -48,6 +48,11 @@ class WorldText:
             p = world.initial_parent[k]
             starts.append(f"{n} ({self.preps[p]} {names[p]})" if p >= 0 else n)
         self.start_descriptions = _objects(starts)
+        self.start_list: list[str] = starts
+        self.go_list: list[str] = self.go.tolist()
+        self.pick_list: list[str | None] = [
+            t if world.pickupable[k] else None for k, t in enumerate(self.pick.tolist())
+        ]
         self._by_type: dict[str, tuple[np.ndarray, list[tuple[str, ...]], list[bool]]] = {}
         self._held: dict[int, tuple[np.ndarray, list[list[str]], list[bool]]] = {}
 
