@@ -34,6 +34,7 @@ from emtp_bench.cli.common import (
 from reference_agents.instruction import PARSERS
 from reference_agents.learned.cli import learn as learn_group
 from reference_agents.registry import LISTED, UnknownAgentError, describe, parse_agent
+from reference_agents.text_agents import TEXT_AGENTS, is_text_agent
 
 NAMES_HELP = "an agent name (see 'emtp-agents list'), or learned with --model"
 LEARNED = "learned"  # the learned planner, run from a 'learn train' model directory
@@ -48,6 +49,8 @@ class AgentName(click.ParamType):
     def convert(self, value: Any, param, ctx) -> str:
         if str(value) == LEARNED:
             return LEARNED
+        if is_text_agent(str(value)):
+            return str(value).strip().lower()
         try:
             parse_agent(str(value))
         except UnknownAgentError as exc:
@@ -121,6 +124,71 @@ def run_options(command):
     return command
 
 
+def llm_options(command):
+    """The LLM agent's options (docs/text.md)."""
+    for option in reversed(
+        (
+            click.option(
+                "--base-url",
+                default=None,
+                help="With --agent llm: the OpenAI-compatible server, e.g. "
+                "http://127.0.0.1:8000/v1.",
+            ),
+            click.option(
+                "--mode",
+                type=click.Choice(("centralized", "decentralized")),
+                default="centralized",
+                help="With --agent llm: one planner for the team, or one per agent.",
+            ),
+            click.option(
+                "--max-tokens",
+                type=click.IntRange(min=1),
+                default=256,
+                help="With --agent llm: the largest reply, in tokens.",
+            ),
+            click.option(
+                "--concurrency",
+                type=click.IntRange(1, 256),
+                default=1,
+                help="Text agents: episodes run at once (the submission does not depend on it).",
+            ),
+            click.option(
+                "--replay",
+                type=InputDirectory(),
+                default=None,
+                help="With --agent llm: answer from these transcripts only, offline.",
+            ),
+            click.option(
+                "--transcripts",
+                type=OutputPath("dir"),
+                default=None,
+                help="With --agent llm: where each episode's calls go [default: OUT.transcripts].",
+            ),
+            click.option(
+                "--timeout",
+                type=click.FloatRange(min=0, min_open=True),
+                default=60.0,
+                help="With --agent llm: seconds per request.",
+            ),
+            click.option(
+                "--retries",
+                type=click.IntRange(0, 20),
+                default=3,
+                help="With --agent llm: retries of a failed request (backoff 0.5 s, doubling).",
+            ),
+            click.option(
+                "--api-key",
+                envvar="OPENAI_API_KEY",
+                default=None,
+                show_envvar=True,
+                help="With --agent llm: the server's API key (local servers need none).",
+            ),
+        )
+    ):
+        command = option(command)
+    return command
+
+
 @click.group(cls=EmtpGroup, context_settings=CONTEXT_SETTINGS)
 @click.version_option(_version(), prog_name="emtp-agents")
 def cli() -> None:
@@ -137,9 +205,11 @@ def list_command() -> None:
 
     Example: emtp-agents list
     """
-    width = max(len(n) for n in LISTED)
+    width = max(len(n) for n in (*LISTED, *TEXT_AGENTS))
     for name in LISTED:
         console.print(f"{name:<{width}}  {describe(parse_agent(name))}")
+    for name, what in TEXT_AGENTS.items():
+        console.print(f"{name:<{width}}  {what} (docs/text.md)")
     console.print(
         "\nAny <ftd|dtd|oracle>-<random|init|fta|dta|oracle_fta|oracle_dta>[-nocomm] "
         "and single-<td>[-<ta>] also parse."
@@ -166,10 +236,11 @@ def _summary_line(summary) -> str:
 )
 @click.option(
     "--model",
-    type=click.Path(path_type=Path),
     default=None,
-    help="With --agent learned: a model directory written by 'emtp-agents learn train'.",
+    help="With --agent learned: a model directory written by 'emtp-agents learn train'; "
+    "with --agent llm: the model's name on the server.",
 )
+@llm_options
 def run_command(
     agent: str,
     split_dir: Path,
@@ -179,17 +250,23 @@ def run_command(
     quiet: bool,
     out: Path,
     score_dir: Path | None,
-    model: Path | None,
+    model: str | None,
+    **llm: Any,
 ) -> None:
     """Run one agent on a split's episodes and write its submission (JSONL).
 
     Example: emtp-agents run --agent dtd-dta --split out/default/test_unseen --out dtd-dta.jsonl
     --score scores/dtd-dta
+
+    Example: emtp-agents run --agent llm --base-url http://127.0.0.1:8000/v1 --model
+    Qwen/Qwen2.5-7B-Instruct --split out/default/test_unseen --out llm.jsonl
     """
     from reference_agents.runner import run_split
 
-    if agent == LEARNED or model is not None:
-        summary = _run_learned(agent, split_dir, model, out, limit, quiet)
+    if is_text_agent(agent):
+        summary = _run_text(agent, split_dir, out, model, limit, reader, llm)
+    elif agent == LEARNED or model is not None:
+        summary = _run_learned(agent, split_dir, Path(model) if model else None, out, limit, quiet)
     else:
         summary = run_split(
             split_dir, agent, out, workers=workers, limit=limit, reader=reader, progress=not quiet
@@ -203,6 +280,36 @@ def run_command(
         console.print(
             f"SR {100 * o['SR']:.1f}  SPL {100 * o['SPL']:.1f}  (percent; scores in {score_dir})"
         )
+
+
+def _run_text(agent: str, split_dir: Path, out: Path, model, limit, reader, llm: dict):
+    """A text agent's run (docs/text.md); prints the model calls' totals."""
+    from reference_agents.text_agents import run_text_agent
+
+    if agent != "llm":
+        used = [f"--{k.replace('_', '-')}" for k in ("base_url", "replay") if llm.get(k)]
+        if model or used:
+            raise click.UsageError(f"{', '.join(used or ['--model'])}: only with --agent llm")
+    summary = run_text_agent(
+        split_dir,
+        agent,
+        out,
+        mode=llm["mode"],
+        base_url=llm["base_url"],
+        model=model,
+        max_tokens=llm["max_tokens"],
+        concurrency=llm["concurrency"],
+        replay=llm["replay"],
+        transcripts=llm["transcripts"],
+        timeout_s=llm["timeout"],
+        retries=llm["retries"],
+        api_key=llm["api_key"],
+        limit=limit,
+        reader=reader,
+    )
+    for line in summary.lines()[1:]:
+        console.print(line)
+    return summary
 
 
 def _run_learned(agent: str, split_dir: Path, model: Path | None, out: Path, limit, quiet: bool):

@@ -39,6 +39,10 @@ class TextRunSummary:
     out: Path
     totals: dict[str, float] = field(default_factory=dict)
 
+    @property
+    def episodes_per_second(self) -> float:
+        return self.episodes / self.seconds if self.seconds > 0 else float("inf")
+
     def lines(self) -> list[str]:
         """The summary as printed by the CLI."""
         out = [

@@ -149,3 +149,40 @@ def test_replay_miss_names_the_request(tmp_path: Path) -> None:
     (tmp_path / "b.jsonl").write_text("not json\n")
     with pytest.raises(Exception, match="b.jsonl: line 1: expected a transcript record"):
         load_cache(tmp_path)
+
+
+def test_cli_runs_the_llm_agent_and_replays_it(tiny: Path, tmp_path: Path, stub_inputs) -> None:
+    from click.testing import CliRunner
+
+    from reference_agents.cli import cli
+
+    common = ["run", "--agent", "llm", "--split", str(tiny), "--model", "stub-model", "--quiet"]
+    common += ["--limit", "3"]
+    with StubServer(*stub_inputs) as server:
+        live = CliRunner().invoke(
+            cli, [*common, "--out", str(tmp_path / "a.jsonl"), "--base-url", server.base_url]
+        )
+    assert live.exit_code == 0, live.output
+    assert "llm-centralized: 3 episodes" in live.output
+    assert "model calls " in live.output and " tokens " in live.output
+    transcripts = tmp_path / "a.jsonl.transcripts"
+    assert len(list(transcripts.glob("*.jsonl"))) == 3
+    again = CliRunner().invoke(
+        cli, [*common, "--out", str(tmp_path / "b.jsonl"), "--replay", str(transcripts)]
+    )
+    assert again.exit_code == 0, again.output
+    assert (tmp_path / "a.jsonl").read_bytes() == (tmp_path / "b.jsonl").read_bytes()
+    down = CliRunner().invoke(
+        cli,
+        [*common, "--out", str(tmp_path / "c.jsonl"), "--base-url", server.base_url]
+        + ["--retries", "0", "--timeout", "2"],
+    )
+    assert down.exit_code != 0
+    assert "cannot reach the model server at" in down.output
+    assert "Traceback" not in down.output
+    scripted = CliRunner().invoke(
+        cli,
+        ["run", "--agent", "text-scripted", "--split", str(tiny), "--out", str(tmp_path / "s")]
+        + ["--limit", "3", "--model", "x"],
+    )
+    assert scripted.exit_code == 2 and "--model: only with --agent llm" in scripted.output
