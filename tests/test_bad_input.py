@@ -192,6 +192,26 @@ CASES: list[tuple[str, str, tuple[str, ...]]] = [
     ("emtp-agents", "run --agent dtd-dta --split {split} --out o --workers -3", ("'--workers'",)),
     ("emtp-agents", "run --agent dtd-dta --split {split} --out o --limit -1", ("'--limit'",)),
     ("emtp-agents", "run --agent dtd-dta --split {split} --out o --limit 0", ("'--limit'",)),
+    # the text agents (docs/text.md)
+    ("emtp-agents", "run --agent llm --split {split} --out o --base-url http://x/v1", ("--model",)),
+    ("emtp-agents", "run --agent llm --split {split} --out o --model m", ("--base-url",)),
+    (
+        "emtp-agents",
+        "run --agent llm --split {split} --out o --model m --replay {missing}",
+        ("'--replay'",),
+    ),
+    (
+        "emtp-agents",
+        "run --agent llm --split {split} --out o --model m --replay {empty}",
+        ("no *.jsonl",),
+    ),
+    (
+        "emtp-agents",
+        "run --agent llm --split {split} --out o --model m --max-tokens 0",
+        ("'--max-tokens'",),
+    ),
+    ("emtp-agents", "run --agent llm --split {split} --out o --model m --mode both", ("'--mode'",)),
+    ("emtp-agents", "run --agent text-scripted --split {split} --out o --model m", ("--model",)),
     ("emtp-agents", "run --agent dtd-dta --split {split} --out o --reader gpt", ("'--reader'",)),
     ("emtp-agents", "run --agent random --split {split} --out o --score {file}", ("'--score'",)),
     ("emtp-agents", "run --split {split} --out o", ("Missing option '--agent'",)),
