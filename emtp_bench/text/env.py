@@ -44,7 +44,7 @@ from emtp_bench.sim.rules import THROW_RECEPTACLE
 from emtp_bench.sim.transition import transition
 from emtp_bench.sim.world import World, displaced_objects, moved_anchors
 from emtp_bench.text import render
-from emtp_bench.text.commands import MESSAGE_LIMIT, Command, ParseError, command_text, parse
+from emtp_bench.text.commands import Command, ParseError, command_text, parse
 from emtp_bench.text.listing import Listing
 from emtp_bench.text.memory import Memory
 from emtp_bench.text.names import room_names, type_word
@@ -55,6 +55,7 @@ from emtp_bench.text.views import FAR, cell_views
 MODES = ("centralized", "decentralized")
 PROCESS_CODE = {"heat": HEAT, "cool": COOL, "clean": CLEAN}
 PROCESS_WORDS = {"heat": "heated", "cool": "cooled", "clean": "cleaned"}
+_MISSING = object()  # a centralized answer without a line for an idle agent
 _LINE = re.compile(r"^\s*(agent_\d+)\s*[:>-]\s*(.*)$")
 
 
@@ -395,6 +396,9 @@ class TextEnv:
 
     def _plan(self, agent: int, text: Any) -> Plan:
         """The plan of a command text (a refusal that waits one step when not admissible)."""
+        if text is _MISSING:
+            reason = f"no line 'agent_{agent}: <command>' was given for agent_{agent}"
+            return Single("(none)", Action(WAIT), f"not possible: {reason}")
         shown = text if isinstance(text, str) else repr(text)
         shown = shown.strip().replace("\n", " ")[:80]
         try:
@@ -473,7 +477,7 @@ class TextEnv:
             elif self.busy(i):
                 out[i] = "continue"
             else:
-                out[i] = f"(no line for {self.agent_names[i]})"
+                out[i] = _MISSING
         return out
 
     def step(self, actions: dict[str, Any]):
@@ -617,9 +621,4 @@ class TextEnv:
         return None
 
 
-def message_ok(message: str) -> bool:
-    """Whether ``message`` fits a say command (printable, at most 256 characters)."""
-    return len(message) <= MESSAGE_LIMIT and message.isprintable()
-
-
-__all__ = ["MODES", "TextEnv", "command_text", "message_ok"]
+__all__ = ["MODES", "TextEnv"]
