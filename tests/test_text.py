@@ -192,3 +192,10 @@ def test_docs_show_the_example_episode(tiny: Path) -> None:
 
     page = (REPO / "docs" / "text.md").read_text(encoding="utf-8")
     assert example_markdown(tiny) in page
+
+
+def test_the_python_example_of_the_docs_runs(tiny: Path) -> None:
+    page = (REPO / "docs" / "text.md").read_text(encoding="utf-8")
+    code = page.split("```python\n", 1)[1].split("```", 1)[0]
+    code = code.replace('"out/default/test_unseen"', repr(str(tiny)))
+    exec(compile(code, "docs/text.md", "exec"), {})
