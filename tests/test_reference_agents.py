@@ -181,6 +181,7 @@ ALLOWED = (
     "emtp_bench.kb.store",
     "emtp_bench.tasks",
     "emtp_bench.policy",
+    "emtp_bench.text",  # the text interface (the scripted text agent and the LLM agent)
 )
 
 
