@@ -9,8 +9,6 @@
 
 from __future__ import annotations
 
-import sys
-
 import click
 
 from emtp_bench import EmtpError
@@ -93,9 +91,3 @@ def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, quiet
         f"{record['seconds']:.1f} s ({record['samples_per_second']} samples/s); "
         f"loss {last['total']:.3f}{extra} -> {out}"
     )
-
-
-def main(argv: list[str]) -> None:
-    """Run the ``learn`` group on ``argv`` (the arguments after ``learn``)."""
-    learn.main(args=argv, prog_name="emtp-agents learn", standalone_mode=True)
-    sys.exit(0)
