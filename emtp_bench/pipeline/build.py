@@ -17,12 +17,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.compute as pc
+
 from emtp_bench.alfred.policy import BadInputPolicy
 from emtp_bench.episodes.build import EpisodeConfig, EpisodeReport, episodes_for_scene
 from emtp_bench.errors import EmtpError, InputError, OutputError
 from emtp_bench.io.atomic import atomic_write_text, publish_mode
 from emtp_bench.io.manifest import MANIFEST_NAME, Manifest
-from emtp_bench.io.parquet import write_records
+from emtp_bench.io.parquet import write_table
 from emtp_bench.kb.store import KnowledgeBase, bundled_dir
 from emtp_bench.pipeline.recipe import SPLIT_NAMES, Recipe
 from emtp_bench.pipeline.splits import check_leakage, file_splits, proportional_splits
@@ -34,6 +37,7 @@ from emtp_bench.resources import DATA_DIRS, shipped_file
 from emtp_bench.rng import make_rng
 from emtp_bench.scenes.model import Scene
 from emtp_bench.scenes.store import write_scenes
+from emtp_bench.schema import to_table
 from emtp_bench.sim.rules import Rules
 from emtp_bench.tasks.sampler import SamplerConfig, SampleReport, task_rows
 
@@ -190,7 +194,9 @@ def build_houses(
 _STATE: dict = {}
 
 
-def _scene_job(job: tuple[Scene, str]) -> tuple[str, list, list, list, SampleReport, EpisodeReport]:
+def _scene_job(
+    job: tuple[Scene, str],
+) -> tuple[str, SceneTables, SampleReport, EpisodeReport]:
     scene, split = job
     kb, rules, sampler, episodes, seed = (
         _STATE["kb"],
@@ -203,7 +209,33 @@ def _scene_job(job: tuple[Scene, str]) -> tuple[str, list, list, list, SampleRep
     tasks = task_rows(kb, scene, sampler, seed, task_report, _STATE.get("paraphraser"))
     episode_report = EpisodeReport()
     eps, demos = episodes_for_scene(scene, tasks, rules, split, episodes, seed, episode_report)
-    return scene.scene_id, tasks, eps, demos, task_report, episode_report
+    return scene.scene_id, SceneTables.of(tasks, eps, demos), task_report, episode_report
+
+
+TABLES = {"tasks": TaskRow, "episodes": EpisodeRow, "demonstrations": DemonstrationRow}
+SORT_KEYS = {"tasks": "task_id", "episodes": "episode_id", "demonstrations": "episode_id"}
+
+
+@dataclass
+class SceneTables:
+    """One scene's rows as Arrow tables (about a tenth of the memory of row objects),
+    as a worker hands them back to the main process."""
+
+    tables: dict[str, pa.Table]
+
+    @classmethod
+    def of(cls, tasks, episodes, demonstrations) -> SceneTables:
+        rows = {"tasks": tasks, "episodes": episodes, "demonstrations": demonstrations}
+        return cls({name: to_table(TABLES[name], rows[name]) for name in TABLES})
+
+
+def split_table(name: str, parts: list[pa.Table]) -> pa.Table:
+    """The scenes' tables of one split as one table sorted by id (a stable sort, by the
+    ids' UTF-8 bytes, which is the order of Python's ``sorted`` on the strings)."""
+    if not parts:
+        return to_table(TABLES[name], [])
+    table = pa.concat_tables(parts).combine_chunks()
+    return table.take(pc.sort_indices(table, [(SORT_KEYS[name], "ascending")]))
 
 
 def _merge(total: SampleReport | EpisodeReport, part) -> None:
@@ -282,20 +314,21 @@ def _build_into(recipe: Recipe, root: Path, alfred, workers: int, progress) -> B
     _STATE.update(kb=kb, rules=rules, sampler=sampler, episodes=episode_config, seed=recipe.seed)
     _STATE["paraphraser"] = _paraphraser(kb, recipe)
     jobs = [(scene, assignment[scene.scene_id]) for scene in every]
-    per_split: dict[str, dict[str, list]] = {
-        s: {"tasks": [], "episodes": [], "demonstrations": []} for s in SPLIT_NAMES
+    parts: dict[str, dict[str, list[pa.Table]]] = {
+        s: {name: [] for name in TABLES} for s in SPLIT_NAMES
     }
     results = _run_jobs(jobs, workers, progress)
-    for (_scene_id, tasks, eps, demos, t_rep, e_rep), (_scene, split) in zip(
-        results, jobs, strict=True
-    ):
-        per_split[split]["tasks"].extend(tasks)
-        per_split[split]["episodes"].extend(eps)
-        per_split[split]["demonstrations"].extend(demos)
+    for (_scene_id, scene_tables, t_rep, e_rep), (_scene, split) in zip(results, jobs, strict=True):
+        for name, table in scene_tables.tables.items():
+            parts[split][name].append(table)
         _merge(report.task_report, t_rep)
         _merge(report.episode_report, e_rep)
         report.scenes[split] += 1
-    if not any(per_split[s]["episodes"] for s in SPLIT_NAMES):
+    per_split = {
+        s: {name: split_table(name, parts[s][name]) for name in TABLES} for s in SPLIT_NAMES
+    }
+    del parts
+    if not any(per_split[s]["episodes"].num_rows for s in SPLIT_NAMES):
         raise EmtpError(
             f"{recipe.path}: the build gives no episode (task quotas, scenes or placement "
             f"constraints leave nothing; drops: {dict(report.task_report.dropped)})"
@@ -390,22 +423,19 @@ def write_dataset(
     for rel in kb_manifest.files:
         manifest.add(root, root / "kb" / rel, kb_manifest.files[rel].get("rows"))
     manifest.add(root, root / "kb" / MANIFEST_NAME, None)
-    tables = {"tasks": TaskRow, "episodes": EpisodeRow, "demonstrations": DemonstrationRow}
     for split in SPLIT_NAMES:
         sdir = root / split
         sdir.mkdir(exist_ok=True)
-        for name, cls in tables.items():
-            rows = sorted(
-                per_split[split][name], key=lambda r: r.task_id if name == "tasks" else r.episode_id
-            )
+        for name in TABLES:
             p = sdir / f"{name}.parquet"
-            manifest.add(root, p, write_records(cls, rows, p))
+            manifest.add(root, p, write_table(per_split[split][name], p))
         eps = per_split[split]["episodes"]
-        report.tasks[split] = len(per_split[split]["tasks"])
-        report.episodes[split] = len(eps)
-        for e in eps:
-            report.episodes_by_setting[(split, e.setting)] += 1
-        report.mean_l[split] = sum(e.expert_steps for e in eps) / len(eps) if eps else 0.0
+        report.tasks[split] = per_split[split]["tasks"].num_rows
+        report.episodes[split] = eps.num_rows
+        for setting in eps.column("setting").to_pylist():
+            report.episodes_by_setting[(split, setting)] += 1
+        steps = eps.column("expert_steps").to_pylist()
+        report.mean_l[split] = sum(steps) / len(steps) if steps else 0.0
     manifest.provenance = {
         "recipe": recipe.name,
         "recipe_version": recipe.version,
