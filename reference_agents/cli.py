@@ -26,6 +26,7 @@ from emtp_bench.cli.common import (
     CONTEXT_SETTINGS,
     EmtpGroup,
     InputDirectory,
+    InputFile,
     OutputPath,
     SplitDirectory,
     console,
@@ -116,6 +117,13 @@ def run_options(command):
                 default="auto",
                 help="Instruction reader: the language parser, the template rules, or "
                 "the parser with the rules as fallback (auto).",
+            ),
+            click.option(
+                "--answers",
+                type=InputFile(),
+                default=None,
+                help="Private answer key of a public split (emtp-bench release): only the "
+                "Oracle-TD agents need it, and scoring a public split does.",
             ),
             quiet_option(),
         )
@@ -247,6 +255,7 @@ def run_command(
     workers: int,
     limit: int | None,
     reader: str,
+    answers: Path | None,
     quiet: bool,
     out: Path,
     score_dir: Path | None,
@@ -269,13 +278,20 @@ def run_command(
         summary = _run_learned(agent, split_dir, Path(model) if model else None, out, limit, quiet)
     else:
         summary = run_split(
-            split_dir, agent, out, workers=workers, limit=limit, reader=reader, progress=not quiet
+            split_dir,
+            agent,
+            out,
+            workers=workers,
+            limit=limit,
+            reader=reader,
+            progress=not quiet,
+            answers=answers,
         )
     console.print(f"{_summary_line(summary)} -> {summary.out}")
     if score_dir is not None:
         from emtp_bench.scoring.score import score
 
-        report = score(split_dir, summary.out, score_dir)
+        report = score(split_dir, summary.out, score_dir, answers=answers)
         o = report.scores["overall"]
         console.print(
             f"SR {100 * o['SR']:.1f}  SPL {100 * o['SPL']:.1f}  (percent; scores in {score_dir})"
@@ -345,6 +361,7 @@ def suite_command(
     workers: int,
     limit: int | None,
     reader: str,
+    answers: Path | None,
     quiet: bool,
 ) -> None:
     """Run several agents on a split, one submission each, sharing one pool of workers.
@@ -364,6 +381,7 @@ def suite_command(
         reader=reader,
         progress=not quiet,
         report=lambda summary: console.print(_summary_line(summary)),
+        answers=answers,
     )
     console.print(f"{len(names)} agents in {sum(s.seconds for s in summaries):.0f} s -> {runs}")
 
@@ -394,7 +412,15 @@ def suite_command(
     default=None,
     help="Bar chart to write, PNG, SVG or PDF by extension [default: RUNS/report.png].",
 )
-def report_command(split_dir: Path, runs: Path, out: Path | None, chart: Path | None) -> None:
+@click.option(
+    "--answers",
+    type=InputFile(),
+    default=None,
+    help="Private answer key when --split is a public split (emtp-bench release).",
+)
+def report_command(
+    split_dir: Path, runs: Path, out: Path | None, chart: Path | None, answers: Path | None
+) -> None:
     """Tables III and IV, the paper's orderings and every run overall, as Markdown (printed
     and written), and a bar chart. Scores are cached beside each submission.
 
@@ -412,10 +438,10 @@ def report_command(split_dir: Path, runs: Path, out: Path | None, chart: Path | 
             f"'{runs}' holds no submissions (*.jsonl); write some with 'emtp-agents suite'",
             param_hint="'--runs'",
         )
-    text = render(split_dir, runs)
+    text = render(split_dir, runs, answers)
     out = out or runs / "report.md"
     _write_text(out, text)
-    written = bar_chart(split_dir, runs, chart or runs / "report.png")
+    written = bar_chart(split_dir, runs, chart or runs / "report.png", answers)
     click.echo(text)
     console.print(f"written {out} and {written}")
 

@@ -212,16 +212,17 @@ def _error(group: dict[str, Any], metric: str) -> tuple[float, float]:
     return value - 100 * ci[0], 100 * ci[1] - value
 
 
-def bar_chart(split_dir: Path, runs: Path, out: Path) -> Path:
+def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = None) -> Path:
     """Overall SR@2L and SPL of the Table III runs grouped by allocation (with 95%
-    intervals), SR against the step budget per agent, and the Table IV runs (PNG)."""
+    intervals), SR against the step budget per agent, and the Table IV runs (PNG); a public
+    split is scored against its answer key ``answers``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
-    scores = load_scores(Path(split_dir), Path(runs))
+    scores = load_scores(Path(split_dir), Path(runs), answers)
     fig, axes = plt.subplots(2, 2, figsize=(16, 9))
     x = np.arange(len(ALLOCATIONS))
     width = 0.27

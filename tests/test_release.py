@@ -381,3 +381,27 @@ def test_validate_names_a_public_episode_whose_scene_is_missing(released, tmp_pa
     result = invoke("validate", copy)
     assert result.exit_code == 2
     assert f"test_unseen: episode scene {gone} is not in scenes.parquet" in result.output
+
+
+def test_agents_cli_runs_oracles_and_reports_on_a_public_split_with_the_key(released, tmp_path):
+    """emtp-agents run/report take --answers: without it Oracle-TD stops in one line."""
+    from click.testing import CliRunner
+
+    from reference_agents.cli import cli
+
+    public, answers = released
+    split = str(public / "test_unseen")
+    runs = tmp_path / "runs"
+    base = ["run", "--agent", "oracle-dta", "--split", split, "--limit", "3", "--quiet"]
+    refused = CliRunner().invoke(cli, [*base, "--out", str(runs / "oracle-dta.jsonl")])
+    assert refused.exit_code != 0 and "answers are withheld" in refused.output
+    assert "Traceback" not in refused.output
+    ran = CliRunner().invoke(
+        cli, [*base, "--out", str(runs / "oracle-dta.jsonl"), "--answers", str(answers)]
+    )
+    assert ran.exit_code == 0, ran.output
+    report = CliRunner().invoke(
+        cli, ["report", "--split", split, "--runs", str(runs), "--answers", str(answers)]
+    )
+    assert report.exit_code == 0, report.output
+    assert "oracle-dta" in report.output
