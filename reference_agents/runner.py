@@ -133,7 +133,7 @@ def run_many(
                     lines.update(result)
                     advance(len(result))
             seconds = time.perf_counter() - start
-            _write(out, lines, episodes)
+            write_submission(out, lines, episodes)
             summary = RunSummary(agent, len(ids), seconds, out)
             summaries.append(summary)
             if report is not None:
@@ -141,7 +141,8 @@ def run_many(
     return summaries
 
 
-def _write(out: Path, lines: dict[str, str], episodes: SplitEpisodes) -> None:
+def write_submission(out: Path, lines: dict[str, str], episodes: SplitEpisodes) -> None:
+    """Write the submission lines (in episode id order) atomically, then validate them."""
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + f".tmp{os.getpid()}")
     with open(tmp, "w", encoding="ascii", newline="\n") as handle:

@@ -7,7 +7,6 @@ episode's model calls are written to ``<transcripts>/<episode>.jsonl``."""
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -18,8 +17,8 @@ from typing import Any
 
 from emtp_bench import EmtpError
 from emtp_bench.policy import SplitEpisodes, submission_text
-from emtp_bench.scoring.submission import validate
 from emtp_bench.text.rollout import run_text_episode
+from reference_agents.runner import write_submission
 
 TOTAL_KEYS = (
     "calls",
@@ -105,13 +104,5 @@ def run_text_split(
             lines = dict(pool.map(one, ids))
     seconds = time.perf_counter() - start
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + f".tmp{os.getpid()}")
-    with open(tmp, "w", encoding="ascii", newline="\n") as handle:
-        for episode_id in sorted(lines):
-            handle.write(lines[episode_id])
-    tmp.replace(out)
-    checked = validate(out, episodes.split)
-    if checked.problems:
-        raise EmtpError(f"{out}: the agent wrote an invalid submission: {checked.problems[:5]}")
+    write_submission(out, lines, episodes)
     return TextRunSummary(name, len(ids), seconds, out, totals)

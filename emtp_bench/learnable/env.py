@@ -20,7 +20,6 @@ environment's (``env.base``).
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Mapping
 from typing import Any
 
@@ -41,7 +40,7 @@ from emtp_bench.learnable.spaces import (
 )
 from emtp_bench.learnable.vocab import N_TYPES, TYPE_IDS, Instruction
 from emtp_bench.sim.actions import WAIT
-from emtp_bench.sim.env import RENDER_MODES, EmtpParallelEnv
+from emtp_bench.sim.env import RENDER_MODES, EmtpParallelEnv, split_move
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.subgoal import SubgoalParallelEnv
 from emtp_bench.sim.transition import RESULT_CODES
@@ -152,32 +151,16 @@ class LearnableParallelEnv(ParallelEnv):
         return base_first + kind * m + chosen, False
 
     def _split(self, agent: str, action: Any) -> tuple[int, np.ndarray | None]:
-        message = None
-        move = action
-        if isinstance(action, Mapping):
-            extra = sorted(str(k) for k in action if k not in ("action", "message"))
-            if "action" not in action or extra:
+        move, message = split_move(agent, action, "vector")
+        if message is not None:
+            message = np.asarray(message, dtype=np.float32)
+            if message.shape != (MESSAGE_SIZE,) or not np.all(np.isfinite(message)):
                 raise EmtpError(
-                    f"{agent}: a dict action has the keys 'action' and optionally 'message', "
-                    f"got {sorted(str(k) for k in action)}"
+                    f"{agent}: 'message' must be {MESSAGE_SIZE} finite floats, got shape "
+                    f"{message.shape}"
                 )
-            move = action["action"]
-            if action.get("message") is not None:
-                message = np.asarray(action["message"], dtype=np.float32)
-                if message.shape != (MESSAGE_SIZE,) or not np.all(np.isfinite(message)):
-                    raise EmtpError(
-                        f"{agent}: 'message' must be {MESSAGE_SIZE} finite floats, got shape "
-                        f"{message.shape}"
-                    )
-                message = np.clip(message, -1.0, 1.0)
-        if isinstance(move, np.ndarray) and move.ndim == 0:
-            move = move.item()
-        if isinstance(move, bool) or not isinstance(move, numbers.Integral):
-            raise EmtpError(
-                f"{agent}: an action is an integer move or {{'action': int, 'message': "
-                f"vector}}, got {type(move).__name__} {move!r}"
-            )
-        return int(move), message
+            message = np.clip(message, -1.0, 1.0)
+        return move, message
 
     # observations ---------------------------------------------------------------------------
     def _merge_view(self, state) -> None:

@@ -163,28 +163,10 @@ class EmtpParallelEnv(ParallelEnv):
     def split_action(self, agent: str, action: Any) -> tuple[int, str | None]:
         """(move index, message or None) of one agent's action: an integer, or a mapping
         with an integer ``"action"`` and an optional string ``"message"``."""
-        message = None
-        move = action
-        if isinstance(action, Mapping):
-            extra = sorted(str(k) for k in action if k not in ("action", "message"))
-            if "action" not in action or extra:
-                raise EmtpError(
-                    f"{agent}: a dict action has the keys 'action' and optionally 'message', "
-                    f"got {sorted(str(k) for k in action)}"
-                )
-            move, message = action["action"], action.get("message")
-            if message is not None and not isinstance(message, str):
-                raise EmtpError(
-                    f"{agent}: 'message' must be a string, got {type(message).__name__}"
-                )
-        if isinstance(move, np.ndarray) and move.ndim == 0:
-            move = move.item()
-        if isinstance(move, bool) or not isinstance(move, numbers.Integral):
-            raise EmtpError(
-                f"{agent}: an action is an integer move or {{'action': int, 'message': str}}, "
-                f"got {type(move).__name__} {move!r}"
-            )
-        return int(move), message or None
+        move, message = split_move(agent, action, "str")
+        if message is not None and not isinstance(message, str):
+            raise EmtpError(f"{agent}: 'message' must be a string, got {type(message).__name__}")
+        return move, message or None
 
     def _mask(self, agent: int) -> np.ndarray:
         mask = np.zeros(self.n_actions, dtype=np.int8)
@@ -353,3 +335,27 @@ class EmtpParallelEnv(ParallelEnv):
 
     def close(self):
         return None
+
+
+def split_move(agent: str, action: Any, message_kind: str) -> tuple[int, Any]:
+    """(integer move, raw message or None) of an integer action or a mapping with the keys
+    ``"action"`` and optionally ``"message"``; ``message_kind`` names the message's type in
+    the error."""
+    message = None
+    move = action
+    if isinstance(action, Mapping):
+        extra = sorted(str(k) for k in action if k not in ("action", "message"))
+        if "action" not in action or extra:
+            raise EmtpError(
+                f"{agent}: a dict action has the keys 'action' and optionally 'message', "
+                f"got {sorted(str(k) for k in action)}"
+            )
+        move, message = action["action"], action.get("message")
+    if isinstance(move, np.ndarray) and move.ndim == 0:
+        move = move.item()
+    if isinstance(move, bool) or not isinstance(move, numbers.Integral):
+        raise EmtpError(
+            f"{agent}: an action is an integer move or {{'action': int, 'message': "
+            f"{message_kind}}}, got {type(move).__name__} {move!r}"
+        )
+    return int(move), message
