@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from reference_agents.runner import RunSummary, _progress_bar, _write
+from reference_agents.runner import RunSummary, _progress_bar, write_submission
 
 
 def run_learned(
@@ -38,5 +38,5 @@ def run_learned(
             advance(1)
     seconds = time.perf_counter() - start
     out = Path(out)
-    _write(out, lines, episodes)
+    write_submission(out, lines, episodes)
     return RunSummary("learned", len(ids), seconds, out)
