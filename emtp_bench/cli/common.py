@@ -212,6 +212,26 @@ def quiet_option():
     return click.option("--quiet", is_flag=True, help="No progress bars.")
 
 
+def executor_options(func):
+    """``--executor local|dask`` and ``--scheduler ADDRESS`` (:mod:`emtp_bench.executors`);
+    the command passes both to :func:`~emtp_bench.executors.open_executor`, which refuses
+    ``--scheduler`` without ``--executor dask`` in one line."""
+    func = click.option(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="Address of a running dask scheduler (HOST:PORT), with --executor dask; "
+        "without it, a LocalCluster of --workers processes on this machine.",
+    )(func)
+    return click.option(
+        "--executor",
+        type=click.Choice(["local", "dask"]),
+        default="local",
+        help="Where the jobs run: local processes, or a dask.distributed cluster "
+        "(the output does not depend on it).",
+    )(func)
+
+
 def warn(message: str) -> None:
     """Print ``Warning: message`` on stderr."""
     err_console.print(f"[yellow]Warning:[/] {escape(message)}")
