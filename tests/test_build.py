@@ -78,6 +78,59 @@ def test_two_workers_give_the_same_bytes_as_one(dataset, tmp_path):
     assert leftovers(out) == []
 
 
+def test_dask_executor_gives_the_same_bytes_as_local(dataset, tmp_path):
+    """The per-scene jobs on a dask LocalCluster of one worker process (the build's state
+    reaches it through the executor's initializer) give the local build's bytes."""
+    out = tmp_path / "out"
+    result = invoke(
+        "build", "--recipe", TINY, "--out", out, "--executor", "dask", "--workers", "1", "--quiet"
+    )
+    assert result.exit_code == 0, result.output
+    assert tree_digest(out / "tiny") == tree_digest(dataset)
+    assert leftovers(out) == []
+
+
+def test_scheduler_without_dask_is_refused(tmp_path):
+    result = invoke("build", "--recipe", TINY, "--out", tmp_path, "--scheduler", "localhost:8786")
+    assert result.exit_code == 2
+    assert "--scheduler localhost:8786 needs --executor dask" in result.output
+
+
+def test_partitioned_tables_load_and_validate_as_one(dataset, tmp_path, monkeypatch):
+    """With row groups of 4 rows and 2 groups per file, every table of more than 8 rows
+    is written as a partitioned dataset (NAME.parquet/part-*.parquet): the build
+    validates, and load, pandas and pyarrow.dataset read each as the single-file table."""
+    import pandas as pd
+    import pyarrow.dataset as ds
+
+    groups = {name: 4 for name in pipeline_build.ROW_GROUP_ROWS}
+    monkeypatch.setattr(pipeline_build, "ROW_GROUP_ROWS", groups)
+    monkeypatch.setattr(pipeline_build, "FILE_ROW_GROUPS", 2)
+    report = build(load_recipe(TINY), tmp_path / "out")
+    parted = report.out
+    manifest = Manifest.read(parted)
+    assert (parted / "train" / "episodes.parquet").is_dir()
+    assert "train/episodes.parquet/part-00002.parquet" in manifest.files
+    assert (parted / "scenes.parquet").is_dir()
+    invoke_result = invoke("validate", parted)
+    assert invoke_result.exit_code == 0, invoke_result.output
+    for split in SPLITS:
+        for table in TABLE_TYPES:
+            expected = emtp_bench.load(dataset, split, table)
+            pd.testing.assert_frame_equal(emtp_bench.load(parted, split, table), expected)
+        path = parted / split / "episodes.parquet"
+        single = dataset / split / "episodes.parquet"
+        assert (
+            ds.dataset(path, format="parquet")
+            .to_table()
+            .equals(ds.dataset(single, format="parquet").to_table())
+        )
+        assert pd.read_parquet(path)["episode_id"].tolist() == (
+            pd.read_parquet(single)["episode_id"].tolist()
+        )
+    assert manifest.provenance == Manifest.read(dataset).provenance
+
+
 def test_manifest_lists_the_sha256_of_every_file(dataset):
     manifest = Manifest.read(dataset)
     digest = tree_digest(dataset)

@@ -13,11 +13,13 @@ from emtp_bench.cli.common import (
     OutputPath,
     SplitDirectory,
     console,
+    executor_options,
     progress_bars,
     quiet_option,
     warn,
 )
 from emtp_bench.errors import InputError
+from emtp_bench.executors import check_executor
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
 
@@ -46,16 +48,26 @@ from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
     "--workers",
     type=click.IntRange(1, 64),
     default=1,
-    help="Processes building episodes (the output does not depend on it).",
+    help="Processes building episodes, local or in a dask LocalCluster (the output does not "
+    "depend on it).",
 )
+@executor_options
 @quiet_option()
 def build_command(
-    recipe_path: Path, alfred: Path | None, out: Path, workers: int, quiet: bool
+    recipe_path: Path,
+    alfred: Path | None,
+    out: Path,
+    workers: int,
+    executor: str,
+    scheduler: str | None,
+    quiet: bool,
 ) -> None:
     """Build a dataset: scenes, tasks, episodes and expert demonstrations per split.
 
     Example: emtp-bench build --recipe recipes/default.yaml --out out --workers 2
+    (on a dask cluster: --executor dask --scheduler HOST:8786)
     """
+    check_executor(executor, scheduler)
     recipe = load_recipe(recipe_path)
     if alfred is not None and not alfred.is_dir():
         raise InputError(alfred, None, "an ALFRED checkout directory (--alfred)")
@@ -65,7 +77,15 @@ def build_command(
             f"{recipe.get('kb', 'source')} and scenes.source {recipe.get('scenes', 'source')}"
         )
     with progress_bars(not quiet) as progress:
-        report = build(recipe, out, alfred=alfred, workers=workers, progress=progress)
+        report = build(
+            recipe,
+            out,
+            alfred=alfred,
+            workers=workers,
+            progress=progress,
+            executor=executor,
+            scheduler=scheduler,
+        )
     table = Table(title=f"Built recipe '{recipe.name}' into {report.out}", title_justify="left")
     for column in ("split", "scenes", "tasks", "episodes", "easy", "hard", "mean L"):
         table.add_column(column, justify="left" if column == "split" else "right")

@@ -17,6 +17,7 @@ import pyarrow.parquet as pq
 
 from emtp_bench.errors import InputError
 from emtp_bench.io.atomic import atomic_write_bytes
+from emtp_bench.io.stream import part_files
 from emtp_bench.schema import arrow_schema, from_table, to_table
 
 T = TypeVar("T")
@@ -24,16 +25,17 @@ T = TypeVar("T")
 WRITE_OPTIONS = {"compression": "zstd", "compression_level": 3, "use_dictionary": True}
 
 
-def table_bytes(table: pa.Table) -> bytes:
+def table_bytes(table: pa.Table, row_group_size: int | None = None) -> bytes:
     """Serialise ``table`` to Parquet bytes with the fixed writer options."""
     sink = io.BytesIO()
-    pq.write_table(table, sink, **WRITE_OPTIONS)
+    pq.write_table(table, sink, row_group_size=row_group_size, **WRITE_OPTIONS)
     return sink.getvalue()
 
 
-def write_table(table: pa.Table, path: Path) -> int:
-    """Write ``table`` atomically to ``path``; return the number of rows."""
-    atomic_write_bytes(Path(path), table_bytes(table))
+def write_table(table: pa.Table, path: Path, row_group_size: int | None = None) -> int:
+    """Write ``table`` atomically to ``path`` (row groups of ``row_group_size`` rows,
+    pyarrow's default when None); return the number of rows."""
+    atomic_write_bytes(Path(path), table_bytes(table, row_group_size))
     return table.num_rows
 
 
@@ -43,12 +45,18 @@ def write_records(cls: type[T], rows: Sequence[T] | Iterable[T], path: Path) -> 
 
 
 def read_table(path: Path, cls: type | None = None) -> pa.Table:
-    """Read a Parquet file; if ``cls`` is given, check its schema matches the record."""
+    """Read a Parquet file, or a partitioned dataset (a directory of parts,
+    :mod:`emtp_bench.io.stream`) as one table; if ``cls`` is given, check its schema
+    matches the record."""
     path = Path(path)
-    if not path.is_file():
+    files = part_files(path)
+    if not files:
         raise InputError(path, None, "an existing Parquet file")
     try:
-        table = pq.read_table(path)
+        if len(files) == 1:
+            table = pq.read_table(files[0])
+        else:
+            table = pa.concat_tables([pq.read_table(f) for f in files])
     except (pa.ArrowInvalid, OSError) as exc:
         raise InputError(path, None, "a readable Parquet file", got=str(exc)) from exc
     if cls is not None:

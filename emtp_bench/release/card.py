@@ -100,12 +100,23 @@ def front_matter(manifest: Manifest, tables: dict[str, list[tuple[str, str]]]) -
         "configs": [
             {
                 "config_name": name,
-                "data_files": [{"split": split, "path": rel} for split, rel in files],
+                "data_files": _data_files(files),
             }
             for name, files in tables.items()
         ],
     }
     return "---\n" + yaml.safe_dump(body, sort_keys=False, width=100) + "---\n"
+
+
+def _data_files(files: list[tuple[str, str]]) -> list[dict]:
+    """One entry per split: its file, or the list of a partitioned table's parts."""
+    paths: dict[str, list[str]] = {}
+    for split, rel in files:
+        paths.setdefault(split, []).append(rel)
+    return [
+        {"split": split, "path": rels[0] if len(rels) == 1 else rels}
+        for split, rels in paths.items()
+    ]
 
 
 def _release(manifest: Manifest) -> bool:

@@ -1,0 +1,208 @@
+"""Streaming Parquet writes: tables appended as they come, in bounded memory.
+
+A :class:`TableWriter` buffers appended rows until it holds ``row_group_rows`` of them and
+writes them as one row group (the last group holds the rest), so the bytes depend only on
+the rows and their order, never on how they were cut into appends. It holds at most about
+two row groups of rows. With the same row-group size, the file equals what
+:func:`emtp_bench.io.parquet.write_table` writes for the whole table at once; a table of at
+most ``row_group_rows`` rows gives the same bytes as ``write_table`` with its defaults.
+
+A table of more than ``file_row_groups`` row groups becomes a partitioned dataset: a
+directory ``NAME.parquet/`` of ``part-00000.parquet``, ``part-00001.parquet``, ... (each
+of ``file_row_groups`` groups but the last), which ``pyarrow.dataset``, pandas and
+:func:`~emtp_bench.io.parquet.read_table` read as one table, in part order.
+
+Writes are atomic: everything goes to a hidden temporary sibling that replaces ``path``
+only on :meth:`TableWriter.close`; an exception (or a crash) leaves no half-written file
+at ``path``. (Replacing an existing file by a partitioned dataset, or the reverse, moves
+the old one aside first: a crash in that instant leaves neither at ``path``.)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from emtp_bench.errors import EmtpError, OutputError
+from emtp_bench.io.atomic import publish_mode
+
+PART_FORMAT = "part-{:05d}.parquet"
+#: row groups per file before a table is written as a partitioned dataset
+FILE_ROW_GROUPS = 8
+
+
+def part_files(path: Path) -> list[Path]:
+    """The files holding the table at ``path``: itself, or a partitioned dataset's parts
+    in order (empty if there is neither)."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if path.is_dir():
+        return sorted(p for p in path.glob("part-*.parquet") if p.is_file())
+    return []
+
+
+class TableWriter:
+    """Append tables of one schema; :meth:`close` publishes the file (or the parts).
+
+    ``sort_key``: a column whose values must increase strictly across everything
+    appended (the writer refuses rows out of order rather than write another order)."""
+
+    def __init__(
+        self,
+        path: Path,
+        schema: pa.Schema,
+        row_group_rows: int,
+        file_row_groups: int = FILE_ROW_GROUPS,
+        sort_key: str | None = None,
+        options: dict | None = None,
+    ):
+        from emtp_bench.io.parquet import WRITE_OPTIONS
+
+        if row_group_rows < 1 or file_row_groups < 1:
+            raise EmtpError("row groups need at least one row and files at least one group")
+        self.path = Path(path)
+        self.schema = schema
+        self.row_group_rows = int(row_group_rows)
+        self.file_row_groups = int(file_row_groups)
+        self.sort_key = sort_key
+        self.options = dict(WRITE_OPTIONS if options is None else options)
+        self.rows = 0  # rows written or buffered
+        self._buffer: list[pa.Table] = []
+        self._buffered = 0
+        self._last_key = None
+        self._parts: list[tuple[Path, int]] = []  # (temporary file, rows) of closed parts
+        self._writer: pq.ParquetWriter | None = None
+        self._part_path: Path | None = None
+        self._part_groups = 0
+        self._part_rows = 0
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._tmp = Path(
+                tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+            )
+        except OSError as exc:
+            raise OutputError(f"cannot write {self.path}: {exc.strerror or exc}") from exc
+        self._closed = False
+
+    # appending -----------------------------------------------------------------------
+    def write(self, table: pa.Table) -> None:
+        """Append ``table``'s rows (its schema must be the writer's)."""
+        if not table.schema.equals(self.schema, check_metadata=False):
+            raise EmtpError(f"{self.path}: appended rows have another schema than the table's")
+        if table.num_rows == 0:
+            return
+        if self.sort_key is not None:
+            self._check_order(table.column(self.sort_key))
+        self._buffer.append(table)
+        self._buffered += table.num_rows
+        self.rows += table.num_rows
+        while self._buffered >= self.row_group_rows:
+            combined = pa.concat_tables(self._buffer).combine_chunks()
+            self._write_group(combined.slice(0, self.row_group_rows))
+            rest = combined.slice(self.row_group_rows)
+            self._buffer = [rest] if rest.num_rows else []
+            self._buffered = rest.num_rows
+
+    def _check_order(self, keys: pa.ChunkedArray) -> None:
+        keys = keys.combine_chunks()
+        increasing = len(keys) < 2 or pc.all(pc.less(keys[:-1], keys[1:])).as_py()
+        first = keys[0].as_py()
+        if not increasing or (self._last_key is not None and not self._last_key < first):
+            raise EmtpError(
+                f"{self.path}: rows out of '{self.sort_key}' order (after "
+                f"{self._last_key!r} came {first!r}); the stream must arrive sorted"
+            )
+        self._last_key = keys[-1].as_py()
+
+    def _write_group(self, group: pa.Table) -> None:
+        if self._writer is not None and self._part_groups >= self.file_row_groups:
+            self._close_part()
+        if self._writer is None:
+            self._part_path = self._tmp / PART_FORMAT.format(len(self._parts))
+            self._writer = pq.ParquetWriter(str(self._part_path), self.schema, **self.options)
+            self._part_groups = self._part_rows = 0
+        self._writer.write_table(group, row_group_size=self.row_group_rows)
+        self._part_groups += 1
+        self._part_rows += group.num_rows
+
+    def _close_part(self) -> None:
+        assert self._writer is not None and self._part_path is not None
+        self._writer.close()
+        self._writer = None
+        with open(self._part_path, "rb") as handle:
+            os.fsync(handle.fileno())
+        publish_mode(self._part_path)
+        self._parts.append((self._part_path, self._part_rows))
+
+    # finishing -----------------------------------------------------------------------
+    def close(self) -> list[tuple[Path, int]]:
+        """Write the last row group and publish ``path``; return each file written
+        with its rows (``path`` itself, or the parts of the partitioned dataset)."""
+        if self._closed:
+            raise EmtpError(f"{self.path}: the writer is already closed")
+        try:
+            if self._buffered or self.rows == 0:
+                # an empty table is one empty row group, as pyarrow writes it at once
+                rest = (
+                    pa.concat_tables(self._buffer).combine_chunks()
+                    if self._buffer
+                    else self.schema.empty_table()
+                )
+                self._write_group(rest)
+            self._buffer, self._buffered = [], 0
+            self._close_part()
+            out = self._publish()
+        except OSError as exc:
+            self.abort()
+            raise OutputError(f"cannot write {self.path}: {exc.strerror or exc}") from exc
+        except BaseException:
+            self.abort()
+            raise
+        self._closed = True
+        return out
+
+    def _publish(self) -> list[tuple[Path, int]]:
+        single = len(self._parts) == 1
+        old = None
+        if self.path.is_dir() or (not single and self.path.exists()):
+            old = self._tmp.with_name(self._tmp.name + ".old")  # a file and a directory
+            os.replace(self.path, old)  # cannot replace each other: move the old one aside
+        if single:
+            ((tmp, rows),) = self._parts
+            os.replace(tmp, self.path)
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            out = [(self.path, rows)]
+        else:
+            publish_mode(self._tmp, directory=True)
+            os.replace(self._tmp, self.path)
+            out = [(self.path / tmp.name, rows) for tmp, rows in self._parts]
+        if old is not None:
+            shutil.rmtree(old) if old.is_dir() else old.unlink()
+        return out
+
+    def abort(self) -> None:
+        """Drop everything written so far; ``path`` is left as it was."""
+        if self._writer is not None:
+            with contextlib.suppress(OSError, pa.ArrowException):
+                self._writer.close()
+            self._writer = None
+        shutil.rmtree(self._tmp, ignore_errors=True)
+        self._buffer, self._buffered = [], 0
+        self._closed = True
+
+    def __enter__(self) -> TableWriter:
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is not None:
+            self.abort()
+        elif not self._closed:
+            self.close()
