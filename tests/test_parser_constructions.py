@@ -2,7 +2,8 @@
 
 The cases are the committed labelled set ``tests/data/instructions.tsv`` (instructions
 written for this project, not in ALFRED): state adjectives, phrasal verbs, compound nouns,
-coordination, pronouns, nouns used as verbs and instructions of several sentences. Rows
+coordination, pronouns, nouns used as verbs, instructions of several sentences and places
+(relative phrases, part words, "one of the", a place the small model parses as a verb). Rows
 the parser is known to misread are strict expected failures, so a fix shows up as a
 failing test.
 """
@@ -84,8 +85,9 @@ def test_the_labelled_set_covers_every_construction():
         "pronoun",
         "sentences",
         "noun_verb",
+        "places",
     }
-    assert len(ROWS) == 56
+    assert len(ROWS) == 74
     assert set(KNOWN_MISREADS) <= {row[1] for row in ROWS}
 
 
@@ -122,6 +124,59 @@ def test_nouns_used_as_verbs(parser, text, expected):
 @pytest.mark.parametrize(("text", "expected"), cases("sentences"))
 def test_every_sentence_is_read(parser, text, expected):
     assert reading(parser, text) == expected
+
+
+@pytest.mark.parametrize(("text", "expected"), cases("places"))
+def test_places(parser, text, expected):
+    assert reading(parser, text) == expected
+
+
+def test_a_thing_beside_a_fixture_goes_on_the_surface_a_scene_has(parser):
+    text = "Put the knife next to the sink."
+    assert parser.parse(text).destination == "CounterTop"
+    kitchen = {"Knife", "SinkBasin", "Sink", "CounterTop"}
+    assert parser.parse(text, scene_types=kitchen).destination == "CounterTop"
+    # no counter in the scene: the relative phrase names no destination
+    assert parser.parse(text, scene_types={"Knife", "SinkBasin", "Sink"}).destination is None
+    # a process beside a fixture is done there, not a put on the counter
+    assert parser.parse("Wash the fork by the sink.").canonical_actions() == ("clean",)
+    # next to something that names no surface: no destination
+    assert parser.parse("Put the watch on the floor by the bed.").destination is None
+
+
+def test_rooms_floors_and_ordinals_name_no_destination(parser):
+    parsed = parser.parse("Put a heated potato in the garbage can on the floor.")
+    assert parsed.canonical_actions() == ("heat", "throw")
+    assert parser.parse("Put the mug on the second from the bottom shelf.").destination == "Shelf"
+
+
+def test_a_vessel_of_water_was_cleaned(parser):
+    assert reading(parser, "Put a mug full of water in the coffee machine.") == (
+        ("clean", "put"),
+        ("Mug",),
+        "CoffeeMachine",
+    )
+    assert reading(parser, "Put the bowl on the table.")[0] == ("put",)
+
+
+def test_extra_carry_verbs_need_an_object(parser):
+    assert reading(parser, "Stand the pillow on the chair.")[0] == ("put",)
+    assert parser.parse("Stand at the counter.").actions == ()
+
+
+def test_the_parser_word_lists_have_sources():
+    from emtp_bench.kb.vocab import RECEPTACLES
+    from emtp_bench.tasks.language import parser_words as words
+
+    for table in (words.EXTRA_NAMES, words.EXTRA_STATES):
+        for phrase, (value, source) in table.items():
+            assert source.split(":")[0] in ("alfred", "wordnet"), phrase
+            assert value in RECEPTACLES or value in ("heat", "cool", "clean"), phrase
+    for verb, source in words.EXTRA_CARRY_VERBS.items():
+        assert source.split(":")[0] in ("alfred", "wordnet"), verb
+    lexicon = language_lexicon(KnowledgeBase.bundled())
+    for phrase, (object_type, _source) in words.EXTRA_NAMES.items():
+        assert lexicon.resolve_noun(phrase, "receptacle") == object_type, phrase
 
 
 def test_a_state_of_how_things_are_is_no_request(parser):

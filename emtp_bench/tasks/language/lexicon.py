@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.kb.vocab import OBJECT_TYPES, PICKUPABLE, RECEPTACLES
 from emtp_bench.scenes.fixtures import fixture_of
+from emtp_bench.tasks.language.parser_words import EXTRA_NAMES, EXTRA_STATES
 from emtp_bench.tasks.language.vocab import (
     ACTION_VERBS,
     ALTERNATE_NAMES,
@@ -102,7 +103,7 @@ class LanguageLexicon:
             self.verb_actions.setdefault(phrase, action)
         self.verb_heads = frozenset(p.split()[0] for p in self.verb_actions)
         self.state_actions: dict[str, str] = dict(STATE_ADJECTIVES)
-        for word, (action, _source) in STATE_SYNONYMS.items():
+        for word, (action, _source) in (*STATE_SYNONYMS.items(), *EXTRA_STATES.items()):
             self.state_actions.setdefault(word, action)
         for action in ("heat", "cool", "clean"):
             for phrase in ACTION_VERBS[action]:
@@ -125,6 +126,8 @@ class LanguageLexicon:
                 weights = self._index.setdefault(name, {})
                 weights[object_type] = max(weights.get(object_type, 0), NAME_WEIGHT)
                 self._names.setdefault(name, set()).add(object_type)
+        for name, (object_type, _source) in EXTRA_NAMES.items():  # names the lexicon lacks
+            self._index.setdefault(name, {}).setdefault(object_type, NAME_WEIGHT)
         self.max_phrase_words = max(len(p.split()) for p in self._index)
         self.known_phrases = frozenset(self._index)
         # every type a phrase is used for often enough: the choices a scene narrows down

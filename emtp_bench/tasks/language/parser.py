@@ -48,6 +48,14 @@ from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.scenes.fixtures import fixture_types
 from emtp_bench.tasks.language.coordination import ListItem, ObjectList, find_object_list
 from emtp_bench.tasks.language.lexicon import LanguageLexicon, language_lexicon
+from emtp_bench.tasks.language.parser_words import (
+    EXTRA_CARRY_VERBS,
+    NOT_PLACES,
+    PART_HEADS,
+    RELATIVE_SURFACES,
+    RELATIVE_WORDS,
+    WATER_WORDS,
+)
 from emtp_bench.tasks.language.vocab import (
     CARRY_VERBS,
     DESTINATION_PREPS,
@@ -58,6 +66,14 @@ from emtp_bench.tasks.language.vocab import (
 )
 from emtp_bench.tasks.spec import TIDY_OBJECTS
 
+#: verbs that mean put with a destination; the documented extra ones need a direct object
+CARRIERS = CARRY_VERBS | frozenset(EXTRA_CARRY_VERBS)
+#: "in one of the drawers", "on the second from the bottom shelf": the "of"/"from"
+#: complement of these words is the place
+SELECTORS = frozenset("one each any either some first second third last".split())
+#: destination prepositions that only locate when a stronger one names the place ("inside
+#: the drawer at the end of the counter")
+WEAK_DESTINATIONS = frozenset(("at",))
 PARTICLE_ADVERBS = frozenset("away out up down off back".split())
 OBJECT_DEPS = frozenset("dobj nsubj nsubjpass attr oprd appos ROOT dep npadvmod obj".split())
 MODIFIER_DEPS = frozenset(("compound", "amod", "nmod"))
@@ -236,7 +252,7 @@ class InstructionParser:
     def _verb_head(self, tok) -> bool:
         heads = self.lexicon.verb_heads
         return (tok.lower_ in heads or tok.lemma_.lower() in heads) or (
-            tok.lower_ in CARRY_VERBS or tok.lemma_.lower() in CARRY_VERBS
+            tok.lower_ in CARRIERS or tok.lemma_.lower() in CARRIERS
         )
 
     def action_verbs(self, doc) -> list[tuple]:
@@ -350,14 +366,14 @@ class InstructionParser:
             if action is None:
                 continue
             root = verb.sent.root if doc.has_annotation("DEP") else None  # its own sentence's
-            place = self._destination_mention(verb)
+            place = self._destination_mention(verb, relative=action in PLACE)
             if (
                 place is None
                 and root is not None
                 and root.i != verb.i
                 and (root.i not in verb_ids or self._verb_action(root) is None)
             ):  # a misparse hung the phrases on another head
-                place = self._destination_mention(root)
+                place = self._destination_mention(root, relative=action in PLACE)
             if place is None and action == "put" and _says_back(verb):
                 place = self._source_mention(doc)  # "take it from the cabinet, put it back"
             receptacle = place.type if place is not None else None
@@ -383,6 +399,10 @@ class InstructionParser:
                 governor = _governing_verb(noun, verb_ids)
                 key = governor.i - 0.5 if mod.i < noun.i and governor is not None else mod.i
                 entries.append(_Action(key, state, None))
+            if _holds_water(noun):  # "a bowl of water": filled at the sink, cleaned
+                governor = _governing_verb(noun, verb_ids)
+                key = governor.i - 0.5 if governor is not None else noun.i
+                entries.append(_Action(key, "clean", None))
         # "it/them" refer back to the objects: a state said of a pronoun is the objects'
         refs = object_ids | ({t.i for t in doc if t.lower_ in PRONOUNS} if objects else set())
         for tok in doc:  # "I want the egg heated/ADJ", "the bread should be warm"
@@ -462,74 +482,128 @@ class InstructionParser:
             action = self.lexicon.verb_action(phrase)
             if action is not None:
                 return action
-        if lemma in CARRY_VERBS:
+        if lemma in CARRIERS:
+            if lemma not in CARRY_VERBS and not any(c.dep_ == "dobj" for c in tok.children):
+                return None  # "stand at the counter" puts nothing; "stand the bat up" does
             away = len(candidates) > 1 and any(p.endswith(" away") for p in candidates)
-            if away or self._destination(tok) is not None:
+            if away or self._destination(tok, relative=True) is not None:
                 return "put"
         return None
 
-    def _destination(self, verb) -> str | None:
+    def _destination(self, verb, relative: bool = False) -> str | None:
         """The last receptacle named by a destination phrase under ``verb``."""
-        place = self._destination_mention(verb)
+        place = self._destination_mention(verb, relative)
         return place.type if place is not None else None
 
-    def _destination_mention(self, verb) -> Mention | None:
-        """The mention of :meth:`_destination`'s receptacle."""
-        found: list = []
+    def _destination_mention(self, verb, relative: bool = False) -> Mention | None:
+        """The mention of :meth:`_destination`'s receptacle. With ``relative`` (a put), a
+        thing put next to a fixture and nowhere else goes on the surface around it
+        (:data:`~.parser_words.RELATIVE_SURFACES`: "put the knife by the sink" -> CounterTop).
+        """
+        found: list = []  # (noun, preposition)
         under: set[int] = set()  # nouns after "under" ("under the sink": the cabinet there)
-        stack = [
-            c
-            for c in verb.children
-            if c.dep_ in ("prep", "dative") or (c.dep_ in ("prt", "advmod") and _is_dest(c))
-        ]
+        beside: list = []  # nouns of relative phrases ("next to the sink")
+        holders = [verb]
+        if verb.dep_ in ("amod", "nmod", "compound") and verb.head.pos_ in ("NOUN", "PROPN"):
+            holders.append(verb.head)  # "Put/amod cabbage in the refrigerator"
+        stack: list[tuple] = []  # (preposition, said relative to something)
+        for holder in holders:
+            for c in holder.children:
+                if c.dep_ in ("prep", "dative", "agent") or (
+                    c.dep_ in ("prt", "advmod") and _is_dest(c)
+                ):  # "agent": "set it down by/agent the sink"
+                    stack.append((c, False))
+                elif c.dep_ in ("advmod", "amod", "prt") and c.lower_ in RELATIVE_WORDS:
+                    stack.extend((p, True) for p in c.children if p.dep_ == "prep")
+                elif c.dep_ in ("oprd", "acomp") and c.pos_ == "ADJ":  # "put a mug full of"
+                    stack.extend((p, False) for p in c.children if p.dep_ == "prep")
+                elif _misread_to_place(c):  # "move the book to desk/VERB"
+                    found.append((c, "to"))
         for adverb in (
             c for c in verb.children if c.dep_ in ("advmod", "prt") and c.lower_ in PARTICLE_ADVERBS
         ):
-            stack.extend(c for c in adverb.children if c.dep_ == "prep")  # "put it back in"
+            stack.extend((c, False) for c in adverb.children if c.dep_ == "prep")  # "back in"
         for obj in (c for c in verb.children if c.dep_ == "dobj"):
-            stack.extend(c for c in obj.children if c.dep_ == "prep")
+            stack.extend((c, False) for c in obj.children if c.dep_ == "prep")
             before = _word_before(obj)
             if (
                 before is not None
                 and before.lower_ in DESTINATION_PREPS
                 and not _place_follows(obj)
             ):
-                found.append(obj)  # "put on/RP the night stand/dobj"
+                found.append((obj, before.lower_))  # "put on/RP the night stand/dobj"
         seen = set()
         while stack:
-            prep = stack.pop()
+            prep, rel = stack.pop()
             if prep.i in seen:
                 continue
             seen.add(prep.i)
-            below = prep.lower_ in UNDER_PREPS
-            destination = prep.lower_ in DESTINATION_PREPS or below
+            word = prep.lower_
+            below = word in UNDER_PREPS
+            destination = not rel and (word in DESTINATION_PREPS or below)
+            relation = rel or word in RELATIVE_WORDS or word == "between"
             pobjs = [c for c in prep.children if c.dep_ == "pobj"]
             if destination and not pobjs:  # "inside of the cupboard"
                 for of in (c for c in prep.children if c.dep_ == "prep" and c.lower_ == "of"):
                     pobjs.extend(c for c in of.children if c.dep_ == "pobj")
             # "in to the bin", "from the counter to the sink"
-            stack.extend(c for c in prep.children if c.dep_ == "prep")
-            for pobj in pobjs:
+            stack.extend((c, False) for c in prep.children if c.dep_ == "prep")
+            for pobj in (_selected(p) for p in pobjs):
                 for noun in (pobj, *(c for c in pobj.children if c.dep_ == "conj")):
-                    named = destination and not _beside(prep, noun)
+                    near = _beside(prep, noun)
+                    named = destination and not near
                     if named:
-                        found.append(noun)
+                        found.append((noun, word))
                         if below:
                             under.add(noun.i)
+                    elif relation:
+                        beside.append(noun)
                     for child in (c for c in noun.children if c.dep_ == "prep"):
+                        if near and child.lower_ == "of":  # "to the left of the sink"
+                            stack.append((child, True))
                         # "in the drawer under the sink", "in the bottom drawer of the desk":
                         # a phrase that locates a destination names no other one
-                        if not (named and child.lower_ in LOCATORS):
-                            stack.append(child)
-        for noun in sorted(found, key=lambda t: t.i, reverse=True):
-            place = self._resolve_mention(noun, "receptacle")
+                        elif not (named and child.lower_ in LOCATORS):
+                            stack.append((child, False))
+        if any(w not in WEAK_DESTINATIONS for _n, w in found):
+            found = [(n, w) for n, w in found if w not in WEAK_DESTINATIONS]
+        for noun, _word in sorted(found, key=lambda f: f[0].i, reverse=True):
+            place = self._place_mention(noun)
             if place is not None and noun.i in under:
                 if place.type not in UNDER_PLACES:
                     continue  # "under the table" names no receptacle
                 place = replace(place, type=UNDER_PLACES[place.type])
             if place is not None:
                 return place
+        if relative:
+            for noun in sorted(beside, key=lambda t: t.i, reverse=True):
+                place = self._place_mention(noun)
+                surface = RELATIVE_SURFACES.get(place.type) if place is not None else None
+                if surface is not None and (self._scene is None or surface in self._scene):
+                    return replace(place, type=surface)
         return None
+
+    def _place_mention(self, noun) -> Mention | None:
+        """The receptacle a destination noun names; a verb-tagged one may complete a name
+        with its object ("to end/VERB table/dobj"), a part word may be followed by the
+        noun it is part of ("on the right side/pobj counter/dobj")."""
+        if noun.pos_ in ("VERB", "AUX"):
+            for obj in (c for c in noun.children if c.dep_ == "dobj"):
+                phrase = f"{noun.lower_} {obj.lemma_.lower()}"
+                found = self.lexicon.resolve_in_scene(phrase, "receptacle", self._scene)
+                if found is not None:
+                    return Mention(phrase, "receptacle", found, obj.i, _determiner(noun))
+        place = self._resolve_mention(noun, "receptacle")
+        doc = noun.doc
+        if (
+            (place is None or place.phrase == noun.lemma_.lower())
+            and noun.lemma_.lower() in PART_HEADS
+            and noun.i + 1 < len(doc)
+            and doc[noun.i + 1].pos_ in ("NOUN", "PROPN")
+            and doc[noun.i + 1].head.i != noun.i
+        ):
+            return self._resolve_mention(doc[noun.i + 1], "receptacle") or place
+        return place
 
     def _source_mention(self, doc) -> Mention | None:
         """The last receptacle named after "from" in ``doc``: where "put it back" puts."""
@@ -679,7 +753,11 @@ class InstructionParser:
         following = _misread_tail(tok, known)
         if following is not None:  # "the frying/NOUN pan/VERB away"
             forms = [f"{tok.lower_} {following}", *forms]
+        if role == "receptacle":
+            forms = _part_forms(tok, forms)
         for form in forms + [_singular(f) for f in forms if f.endswith("s")]:
+            if role == "receptacle" and form in NOT_PLACES:
+                continue  # "the can on the floor": rooms and floors hold nothing
             found = self.lexicon.resolve_in_scene(form, role, self._scene)
             if found is not None:
                 return Mention(form, role, found, tok.i, _determiner(tok))
@@ -704,6 +782,41 @@ def _place_follows(obj) -> bool:
     return obj.dep_ == "dobj" and any(
         c.dep_ == "prep" and c.lower_ in DESTINATION_PREPS and c.i > obj.i for c in verb.children
     )
+
+
+def _misread_to_place(tok) -> bool:
+    """A place after "to" parsed as a clause: "move the book to/PART desk/VERB"."""
+    if tok.dep_ not in ("advcl", "xcomp", "ccomp", "dep", "conj") or tok.pos_ == "AUX":
+        return False
+    if not any(c.dep_ == "aux" and c.tag_ == "TO" and c.i == tok.i - 1 for c in tok.children):
+        return False
+    return not any(c.dep_ in ("prep", "prt", "advmod") for c in tok.children)
+
+
+def _holds_water(noun) -> bool:
+    """ "a bowl of water", "a pot full of water", "a mug with water in it"."""
+    doc = noun.doc
+    after = doc[noun.i + 1] if noun.i + 1 < len(doc) else None
+    holders = [noun, *(c for c in noun.children if c.dep_ == "amod" and c.lower_ == "full")]
+    if after is not None and after.lower_ == "full":  # "a mug full/oprd of water"
+        holders.append(after)
+    return any(
+        prep.dep_ == "prep"
+        and prep.lower_ in ("of", "with")
+        and any(c.dep_ == "pobj" and c.lemma_.lower() in WATER_WORDS for c in prep.children)
+        for holder in holders
+        for prep in holder.children
+    )
+
+
+def _selected(pobj):
+    """ "one of the drawers" -> "drawers": the place a selector word picks from."""
+    if pobj.lower_ not in SELECTORS:
+        return pobj
+    for prep in (c for c in pobj.children if c.dep_ == "prep" and c.lower_ in ("of", "from")):
+        for inner in (c for c in prep.children if c.dep_ == "pobj"):
+            return inner
+    return pobj
 
 
 def _says_back(verb) -> bool:
@@ -806,6 +919,28 @@ def noun_forms(tok, max_words: int = 4, known: Container[str] = ()) -> list[str]
             forms.append("".join(words))
     forms.extend(head_forms)
     return list(dict.fromkeys(forms))
+
+
+def _part_forms(tok, forms: list[str]) -> list[str]:
+    """Forms of a receptacle phrase whose head names a part ("the desk top", "the toilet
+    tank", "the kitchen counter space"): the whole phrase, then its modifiers as the name,
+    then the part word alone."""
+    head = tok.lemma_.lower()
+    if head not in PART_HEADS:
+        return forms
+    mods = []
+    for left in reversed(list(tok.lefts)):
+        if left.i != tok.i - 1 - len(mods) or left.dep_ not in MODIFIER_DEPS or not left.is_alpha:
+            break
+        mods.insert(0, left)
+    bare = {head, tok.lower_}
+    whole = [f for f in forms if f not in bare]
+    inner = []
+    for start in range(len(mods)):
+        words = [t.lower_ for t in mods[start:-1]] + [mods[-1].lemma_.lower()]
+        inner.append(" ".join(words))
+        inner.append(" ".join(t.lower_ for t in mods[start:]))
+    return list(dict.fromkeys([*whole, *inner, *(f for f in forms if f in bare)]))
 
 
 def _split_noun(left, tok) -> bool:
