@@ -34,12 +34,19 @@ from emtp_bench.cli.common import (
 )
 from reference_agents.instruction import PARSERS
 from reference_agents.learned.cli import learn as learn_group
+from reference_agents.learned.variants import LEARNED_VARIANTS
 from reference_agents.registry import LISTED, UnknownAgentError, describe, parse_agent
 from reference_agents.text_agents import TEXT_AGENTS, is_text_agent
 
-NAMES_HELP = "an agent name (see 'emtp-agents list'), or learned with --model"
+NAMES_HELP = (
+    "an agent name (see 'emtp-agents list'), or learned[-single][-<td>-<ta>][-nocomm] with --model"
+)
 LEARNED = "learned"  # the learned planner, run from a 'learn train' model directory
 CHART_FORMATS = (".png", ".svg", ".pdf")
+
+
+def _is_learned(name: str) -> bool:
+    return name.strip().lower().split("-")[0] == LEARNED
 
 
 class AgentName(click.ParamType):
@@ -48,8 +55,13 @@ class AgentName(click.ParamType):
     name = "agent"
 
     def convert(self, value: Any, param, ctx) -> str:
-        if str(value) == LEARNED:
-            return LEARNED
+        if _is_learned(str(value)):
+            from reference_agents.learned.variants import UnknownVariantError, parse_variant
+
+            try:
+                return parse_variant(str(value)).name
+            except UnknownVariantError as exc:
+                self.fail(str(exc), param, ctx)
         if is_text_agent(str(value)):
             return str(value).strip().lower()
         try:
@@ -222,6 +234,10 @@ def list_command() -> None:
         "\nAny <ftd|dtd|oracle>-<random|init|fta|dta|oracle_fta|oracle_dta>[-nocomm] "
         "and single-<td>[-<ta>] also parse."
     )
+    console.print(
+        "\nWith --model MODEL_DIR (a 'learn train' model): learned[-single][-<ftd|dtd>-<fta|dta>]"
+        "[-nocomm], e.g. " + ", ".join(LEARNED_VARIANTS) + " (docs/environment.md)."
+    )
 
 
 def _summary_line(summary) -> str:
@@ -274,8 +290,10 @@ def run_command(
 
     if is_text_agent(agent):
         summary = _run_text(agent, split_dir, out, model, limit, reader, llm)
-    elif agent == LEARNED or model is not None:
-        summary = _run_learned(agent, split_dir, Path(model) if model else None, out, limit, quiet)
+    elif _is_learned(agent) or model is not None:
+        summary = _run_learned(
+            agent, split_dir, Path(model) if model else None, out, limit, quiet, workers
+        )
     else:
         summary = run_split(
             split_dir,
@@ -328,16 +346,20 @@ def _run_text(agent: str, split_dir: Path, out: Path, model, limit, reader, llm:
     return summary
 
 
-def _run_learned(agent: str, split_dir: Path, model: Path | None, out: Path, limit, quiet: bool):
-    if agent != LEARNED or model is None:
-        raise click.UsageError("--agent learned and --model MODEL_DIR go together")
+def _run_learned(
+    agent: str, split_dir: Path, model: Path | None, out: Path, limit, quiet: bool, workers: int
+):
+    if not _is_learned(agent) or model is None:
+        raise click.UsageError("--agent learned[-...] and --model MODEL_DIR go together")
     try:
         import torch  # noqa: F401
     except ImportError:
         raise EmtpError("--agent learned needs PyTorch: pip install 'emtp-bench[learn]'") from None
     from reference_agents.learned.run import run_learned
 
-    return run_learned(split_dir, model, out, limit=limit, progress=not quiet)
+    return run_learned(
+        split_dir, model, out, limit=limit, progress=not quiet, variant=agent, workers=workers
+    )
 
 
 @cli.command("suite")

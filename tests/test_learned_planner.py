@@ -27,6 +27,11 @@ from reference_agents.learned.data import SampleSet  # noqa: E402
 from reference_agents.learned.export import export_split  # noqa: E402
 from reference_agents.learned.model import Planner  # noqa: E402
 from reference_agents.learned.train import Groups, losses, seed_everything, train  # noqa: E402
+from reference_agents.learned.variants import (  # noqa: E402
+    LEARNED_VARIANTS,
+    UnknownVariantError,
+    parse_variant,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -107,6 +112,78 @@ def test_decomposition_and_allocation():
     queues = allocate(np.array([[5.0, 1.0, 9.0, 2.0], [1.0, 8.0, 9.0, 3.0]]))
     assert sorted(c for q in queues for c in q) == [0, 1, 2, 3]  # every chain has an agent
     assert queues[0][0] == 1 and queues[1][0] == 0
+    # a chain closed to everyone is left out; a spare agent races for its cheapest chain
+    closed = allocate(np.array([[1.0, 1e6], [2.0, 1e6], [4.0, 1e6]]), spare=True)
+    assert closed == [[0], [0], [0]]
+    assert allocate(np.array([[1.0, 1e6], [2.0, 1e6]])) == [[0], []]
+
+
+def test_variant_names_parse():
+    fields = lambda v: (v.decomposition, v.allocation, v.communication, v.single)  # noqa: E731
+    assert fields(parse_variant("learned")) == fields(parse_variant("learned-dtd-dta"))
+    v = parse_variant("learned-ftd-fta-nocomm")
+    assert (v.decomposition, v.allocation, v.communication, v.single) == (
+        "ftd",
+        "fta",
+        False,
+        False,
+    )
+    s = parse_variant("learned-single")
+    assert s.single and not s.communication and s.allocation == "dta"
+    assert len(set(LEARNED_VARIANTS)) == 9
+    for bad in ("learned-dtd", "learned-oracle-dta", "learned-dtd-dta-x"):
+        with pytest.raises(UnknownVariantError, match="expected learned"):
+            parse_variant(bad)
+
+
+@pytest.fixture(scope="module")
+def model_dir(samples, tmp_path_factory):
+    out = tmp_path_factory.mktemp("learned-model")
+    train(samples / "train", out, epochs=1, pretrain_epochs=1, progress=False)
+    return out
+
+
+@pytest.mark.parametrize("variant", LEARNED_VARIANTS)
+def test_every_variant_gives_a_valid_submission(dataset, model_dir, variant, tmp_path):
+    out = tmp_path / f"{variant}.jsonl"
+    with pytest.raises(SystemExit) as ran:
+        agents_main(
+            [
+                "run",
+                "--agent",
+                variant,
+                "--model",
+                str(model_dir),
+                "--split",
+                str(dataset / "test_unseen"),
+                "--out",
+                str(out),
+                "--limit",
+                "3",
+                "--quiet",
+            ]
+        )
+    assert ran.value.code == 0
+    assert validate(out, SplitData(dataset / "test_unseen")).problems == []
+    assert len(out.read_text().splitlines()) == 3
+    if variant == "learned-single":  # agents 1 and 2 stop at the first step
+        for line in out.read_text().splitlines():
+            actions = json.loads(line)["actions"]
+            assert all(step[1] in (None, "Stop") for step in actions[1:])
+            assert actions[0][1] == "Stop"
+
+
+def test_workers_do_not_change_the_submission(dataset, model_dir, tmp_path):
+    from reference_agents.learned.run import run_learned
+
+    texts = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}.jsonl"
+        run_learned(
+            dataset / "test_unseen", model_dir, out, limit=4, progress=False, workers=workers
+        )
+        texts.append(out.read_bytes())
+    assert texts[0] == texts[1]
 
 
 def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
@@ -171,3 +248,19 @@ def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
         )
     assert failed.value.code != 0
     assert "expected model.pt and config.json" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as bad:
+        agents_main(
+            [
+                "run",
+                "--agent",
+                "learned-dtd",
+                "--model",
+                str(model_dir),
+                "--split",
+                str(dataset / "test_unseen"),
+                "--out",
+                str(out),
+            ]
+        )
+    assert bad.value.code != 0
+    assert "expected learned[-single]" in capsys.readouterr().err

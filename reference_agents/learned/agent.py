@@ -1,50 +1,77 @@
-"""The learned agent: the trained planner driving the learnable sub-goal environment.
+"""The learned agents: the trained planner driving the learnable sub-goal environment.
 
-Per episode, from the first observations of all agents:
+A variant is ``learned[-single][-<td>-<ta>][-nocomm]`` (:func:`parse_variant`; ``learned``
+alone is ``learned-dtd-dta``), the paper's Table III and IV methods built from the learned
+parts, with the project's meaning of the names (docs/agents.md):
 
-1. task decomposition: the receptacle predictor names each instruction object's
-   receptacle type; the instruction's type then gives each object's chain of sub-tasks
-   (pick X; heat/cool/clean/put X on the receptacle; Type III then puts X on its explicit
-   receptacle);
-2. task allocation: the distance predictor's distance from every agent to every chain's
-   object type is the cost of a Hungarian assignment (``scipy.optimize.linear_sum_assignment``)
-   of chains to agents, in rounds when there are more chains than agents, so that every
-   chain has an agent; agents left without a chain stop;
-3. each sub-goal step, every acting agent interacts with its sub-task's target when the
-   action mask says the interaction succeeds now, stops once its chains are done, and
-   otherwise takes the sub-goal predictor's most likely move (dx, dy, rotation; never the
-   empty move), drawn from the predicted distribution instead after a failed sub-goal or a
-   step that left it where it was (from ``make_rng(episode_seed, "learned")``).
+1. task decomposition fills each instruction object's implicit receptacle; the chain of an
+   object is pick X, heat/cool/clean/put X on its receptacle and, for Type III, put X on the
+   named receptacle (:func:`decompose`).
 
-Decomposition and allocation are made once, at the first step (the paper re-plans every
-step). The submission is the executed low-level joint actions.
+   * **FTD** takes the knowledge base's top candidate for (action, objects) in the scene's
+     room kinds (:func:`reference_agents.decomposition.candidate_ranking`), once, from the
+     language alone;
+   * **DTD** runs the learned receptacle predictor on the agents' current semantic-map
+     features every step, over the knowledge base's candidates (all types when the KB has
+     none), so the choice moves with what the agents have seen;
+
+2. task allocation gives every open chain an agent by a Hungarian assignment
+   (``scipy.optimize.linear_sum_assignment``) of chains to agents, in rounds when chains
+   outnumber agents, over the learned distance predictor's steps from each agent to the
+   chain's next target type; agents left over race for their cheapest chain; a chain whose
+   object an agent carries stays with it (:func:`allocate`).
+
+   * **FTA** solves it once, at the first step, and each agent works through its queue;
+   * **DTA** re-solves it every step with the distances predicted from the current maps
+     (``STAY_BONUS`` steps favour an agent's current chain);
+
+3. every step, each agent with a chain interacts with its sub-task's target when the
+   action mask says the interaction succeeds now, and otherwise takes the sub-goal
+   predictor's most likely move (dx, dy, rotation) among those not aimed at a cell its map
+   shows as wall and not the empty move; after a failed sub-goal or a step that left it
+   where it was, the move is drawn from the predicted distribution instead (from
+   ``make_rng(episode_seed, "learned")``). An agent without a chain stops.
+
+Communication is the sub-goal predictor's multi-head attention over the agents' fused
+features; ``-nocomm`` lets each agent attend to itself only (the same weights; no
+teammate's features reach its sub-goal). ``-single`` lets agent 0 act alone (the others
+stop at the first step). The submission is the executed low-level joint actions.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from scipy.optimize import linear_sum_assignment
 
+from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.learnable import make_learnable_env
+from emtp_bench.learnable.semantic_map import RADIUS, WALL
 from emtp_bench.learnable.spaces import N_TYPES
-from emtp_bench.learnable.vocab import INSTRUCTION_ACTIONS, MAX_OBJECTS
+from emtp_bench.learnable.vocab import INSTRUCTION_ACTIONS, MAX_OBJECTS, TYPE_IDS, TYPES
 from emtp_bench.policy import episode_seed
 from emtp_bench.records.task import TASK_TYPES
 from emtp_bench.rng import make_rng
 from emtp_bench.scoring.split import SplitData
 from emtp_bench.sim.subgoal import FIRST_INTERACTION, REACH, SubgoalParallelEnv
 from emtp_bench.sim.transition import RESULT_CODES
+from reference_agents.decomposition import candidate_ranking
 from reference_agents.learned.model import DISTANCE_SCALE, Planner
 from reference_agents.learned.samples import NO_SUBGOAL
+from reference_agents.learned.variants import Variant, parse_variant
 
 PICK, PUT = 1, 2  # sub-task verbs: interaction kind + 1
 VERB_OF_ACTION = {"heat": 3, "cool": 4, "clean": 5, "put": 2, "throw": 2}
 STAY = (REACH, REACH, 0)
 FAILED = RESULT_CODES.index("subgoal_failed") + 1
+INF = 1e6
+STAY_BONUS = 3.0  # steps: DTA keeps an agent on its chain unless another is this much nearer
+Subtask = tuple[int, int, int]  # verb, object type id, receptacle type id
 
 
-def decompose(instruction: np.ndarray, receptacles: list[int]) -> list[list[tuple[int, int, int]]]:
+def decompose(instruction: np.ndarray, receptacles: list[int]) -> list[list[Subtask]]:
     """Chains of (verb, object type id, receptacle type id), one per instruction object."""
     task_type = TASK_TYPES[int(instruction[0]) - 1]
     verb = VERB_OF_ACTION[INSTRUCTION_ACTIONS[int(instruction[1]) - 1]]
@@ -60,40 +87,165 @@ def decompose(instruction: np.ndarray, receptacles: list[int]) -> list[list[tupl
     return chains
 
 
-def allocate(cost: np.ndarray) -> list[list[int]]:
-    """Chains per agent: Hungarian rounds over ``cost`` (agents x chains) until every chain
-    has an agent."""
+def allocate(cost: np.ndarray, spare: bool = False) -> list[list[int]]:
+    """Chains per agent: Hungarian rounds over ``cost`` (agents x chains; ``INF`` closed)
+    until every chain has an agent; with ``spare`` an agent left without one takes its
+    cheapest open chain."""
     n_agents, n_chains = cost.shape
     queues: list[list[int]] = [[] for _ in range(n_agents)]
     left = list(range(n_chains))
     while left:
         rows, cols = linear_sum_assignment(cost[:, left])
+        taken = set()
         for r, c in sorted(zip(rows.tolist(), cols.tolist(), strict=True)):
-            queues[r].append(left[c])
-        left = [c for k, c in enumerate(left) if k not in set(cols.tolist())]
+            if cost[r, left[c]] < INF:
+                queues[r].append(left[c])
+                taken.add(c)
+        if not taken:
+            break  # the rest are closed to every agent
+        left = [c for k, c in enumerate(left) if k not in taken]
+    if spare and n_chains:
+        for r in range(n_agents):
+            if not queues[r] and cost[r].min() < INF:
+                queues[r].append(int(cost[r].argmin()))
     return queues
 
 
-def interaction_index(subtask: tuple[int, int, int]) -> int:
+def interaction_index(subtask: Subtask) -> int | None:
+    """The sub-goal index of a sub-task's interaction (None without a target type)."""
     verb, obj, receptacle = subtask
     target = obj if verb == PICK else receptacle
+    if not verb or not target:
+        return None
     return FIRST_INTERACTION + (verb - 1) * N_TYPES + target - 1
 
 
+def kb_candidates(kb: KnowledgeBase, world, instruction: np.ndarray) -> list[list[int]]:
+    """Per instruction object slot, the knowledge base's receptacle candidates (type ids,
+    best first) in the scene's room kinds; Type IV ranks each object on its own."""
+    rules = world.rules
+    kinds = tuple(sorted({room.kind for room in world.scene.rooms})) or (world.scene.kind,)
+    action = INSTRUCTION_ACTIONS[int(instruction[1]) - 1]
+    objects = tuple(TYPES[int(t) - 1] for t in instruction[2 : 2 + MAX_OBJECTS] if t)
+    tidy = TASK_TYPES[int(instruction[0]) - 1] == "IV"
+    shared = () if tidy else candidate_ranking(kb, rules, action, objects, kinds)
+    out = []
+    for slot in range(MAX_OBJECTS):
+        if slot >= len(objects):
+            out.append([])
+            continue
+        ranking = candidate_ranking(kb, rules, action, (objects[slot],), kinds) if tidy else shared
+        out.append([TYPE_IDS[r] for r in ranking if r in TYPE_IDS])
+    return out
+
+
+@dataclass
+class Chain:
+    """One instruction object's progress: ``stage`` indexes its sub-tasks."""
+
+    slot: int
+    obj: int
+    stage: int = 0
+    holder: int | None = None
+    length: int = 2
+
+    @property
+    def done(self) -> bool:
+        return self.stage >= self.length
+
+
+@dataclass
+class Episode:
+    """The per-episode state of a learned team."""
+
+    chains: list[Chain]
+    receptacles: list[int]
+    queues: list[list[int]] = field(default_factory=list)
+    current: list[int | None] = field(default_factory=list)
+
+
 class LearnedAgent:
-    """Runs episodes of a split with a trained :class:`Planner`."""
+    """Runs episodes of a split with a trained :class:`Planner` as one :class:`Variant`."""
 
-    name = "learned"
-
-    def __init__(self, model: Planner, split: SplitData):
+    def __init__(self, model: Planner, split: SplitData, variant: Variant | str = "learned"):
+        """``variant``: a :class:`Variant` or its name."""
         self.model = model
         self.split = split
+        self.variant = parse_variant(variant) if isinstance(variant, str) else variant
+        self.name = self.variant.name
+        kb_dir = split.path.parent / "kb"
+        self.kb = KnowledgeBase.load(kb_dir) if kb_dir.is_dir() else KnowledgeBase.bundled()
 
     @torch.no_grad()
     def _features(self, observations, names):
         maps = np.stack([observations[n]["map"] for n in names]).astype(np.float32)
         return self.model.encode(torch.from_numpy(maps))
 
+    # decomposition ---------------------------------------------------------------------------
+    def _receptacles(self, sm, instruction, candidates: list[list[int]]) -> list[int]:
+        if self.variant.decomposition == "ftd":
+            return [c[0] if c else 0 for c in candidates]
+        present = torch.ones(1, sm.shape[0], dtype=torch.bool)
+        logits = self.model.receptacles(
+            sm.unsqueeze(0), torch.as_tensor(instruction).unsqueeze(0), present
+        )[0]
+        logits[:, 0] = -1e9  # a receptacle is a type
+        for slot, types in enumerate(candidates):
+            if types:
+                allowed = torch.zeros(N_TYPES + 1, dtype=torch.bool)
+                allowed[types] = True
+                logits[slot] = logits[slot].masked_fill(~allowed, -1e9)
+        return logits.argmax(-1).tolist()
+
+    # allocation ------------------------------------------------------------------------------
+    @staticmethod
+    def _target(chain: Chain, subtasks: list[Subtask]) -> int:
+        verb, obj, receptacle = subtasks[chain.stage]
+        return obj if verb == PICK else receptacle
+
+    def _costs(self, state: Episode, plans, distances, live: list[int], holding) -> np.ndarray:
+        cost = np.full((len(live), len(state.chains)), INF)
+        for row, a in enumerate(live):
+            for c, chain in enumerate(state.chains):
+                if chain.done or (chain.holder is not None and chain.holder != a):
+                    continue
+                if chain.holder == a:
+                    cost[row, c] = 0.0
+                elif holding[a] is None:
+                    target = self._target(chain, plans[c])
+                    cost[row, c] = distances[row, target - 1] if target else INF
+        return cost
+
+    def _assign(self, state: Episode, plans, distances, live, holding, first: bool) -> None:
+        """Update ``state.current`` (each agent's chain or None) for this step."""
+        n = len(state.current)
+        if self.variant.allocation == "fta":
+            if first:
+                cost = self._costs(state, plans, distances, live, holding)
+                queues = allocate(cost, spare=True)
+                state.queues = [[] for _ in range(n)]
+                for row, a in enumerate(live):
+                    state.queues[a] = queues[row]
+            for a in live:
+                queue = state.queues[a]
+                while queue and (
+                    state.chains[queue[0]].done
+                    or state.chains[queue[0]].holder not in (None, a)
+                    or (holding[a] is not None and holding[a] != queue[0])
+                ):
+                    queue.pop(0)
+                state.current[a] = queue[0] if queue else None
+            return
+        cost = self._costs(state, plans, distances, live, holding)
+        for row, a in enumerate(live):
+            c = state.current[a]
+            if c is not None and cost[row, c] < INF:
+                cost[row, c] = max(0.0, cost[row, c] - STAY_BONUS)
+        queues = allocate(cost, spare=True)
+        for row, a in enumerate(live):
+            state.current[a] = queues[row][0] if queues[row] else None
+
+    # an episode ------------------------------------------------------------------------------
     @torch.no_grad()
     def run(self, episode_id: str) -> dict:
         env = make_learnable_env(
@@ -103,33 +255,64 @@ class LearnedAgent:
         names = list(env.possible_agents)
         n = len(names)
         model = self.model
-        sm, spatial = self._features(observations, names)
         instruction = observations[names[0]]["instruction"]
-        present = torch.ones(1, n, dtype=torch.bool)
-        logits = model.receptacles(
-            sm.unsqueeze(0), torch.as_tensor(instruction).unsqueeze(0), present
+        task_type = TASK_TYPES[int(instruction[0]) - 1]
+        candidates = kb_candidates(self.kb, env.world, instruction)
+        slots = [s for s in range(MAX_OBJECTS) if int(instruction[2 + s])]
+        length = 3 if task_type == "III" and int(instruction[-1]) else 2
+        state = Episode(
+            chains=[Chain(s, int(instruction[2 + s]), length=length) for s in slots],
+            receptacles=[],
+            current=[None] * n,
         )
-        logits[..., 0] = -1e9  # a receptacle is a type
-        receptacles = logits[0].argmax(-1).tolist()
-        chains = decompose(instruction, receptacles)
-        distances = model.distances(sm, spatial).numpy() * DISTANCE_SCALE  # (n, C)
-        cost = np.array([[distances[a, chain[0][1] - 1] for chain in chains] for a in range(n)])
-        queues = [[s for c in chain_ids for s in chains[c]] for chain_ids in allocate(cost)]
+        team = [0] if self.variant.single else list(range(n))
         rng = make_rng(episode_seed(episode_id), "learned")
         prev = [NO_SUBGOAL] * n
-        last_pose = [None] * n
+        last_pose: list[int | None] = [None] * n
+        first = True
         while env.agents:
-            active = [a for a, name in enumerate(names) if name in env.agents]
-            sm, spatial = self._features(observations, [names[a] for a in active])
-            subtasks = [queues[a][0] if queues[a] else (0, 0, 0) for a in active]
+            live = [a for a, name in enumerate(names) if name in env.agents]
+            actions: dict[str, int] = {}
+            for a in live:
+                if a not in team:
+                    actions[names[a]] = 0  # Stop: single-agent runs
+            live = [a for a in live if a in team]
+            if not live:
+                env.step(actions)
+                continue
+            sm, spatial = self._features(observations, [names[a] for a in live])
+            if first or self.variant.decomposition == "dtd":
+                state.receptacles = self._receptacles(sm, instruction, candidates)
+            receptacles = state.receptacles
+            plans = decompose(instruction, receptacles)
+            plans = [plans[k] for k in range(len(state.chains))]
+            needed = sorted({t for plan in plans for _, o, r in plan for t in (o, r) if t})
+            distances = np.full((len(live), N_TYPES), INF)
+            if needed and (first or self.variant.allocation == "dta"):
+                channels = torch.tensor([t - 1 for t in needed])
+                near = model.distances(sm, spatial, channels).numpy() * DISTANCE_SCALE
+                distances[:, channels.numpy()] = near
+            holding = [None] * n
+            for c, chain in enumerate(state.chains):
+                if chain.holder is not None and not chain.done:
+                    holding[chain.holder] = c
+            self._assign(state, plans, distances, live, holding, first)
+            first = False
+            subtasks = [
+                plans[state.current[a]][state.chains[state.current[a]].stage]
+                if state.current[a] is not None
+                else (0, 0, 0)
+                for a in live
+            ]
             dx, dy, rot, _ = model.subgoals(
                 sm.unsqueeze(0),
                 spatial.unsqueeze(0),
                 torch.tensor([subtasks]),
-                torch.tensor([[prev[a] for a in active]]),
-                torch.tensor([[observations[names[a]]["held"] for a in active]]),
-                torch.tensor([[observations[names[a]]["last_result"] for a in active]]),
-                torch.ones(1, len(active), dtype=torch.bool),
+                torch.tensor([[prev[a] for a in live]]),
+                torch.tensor([[int(observations[names[a]]["held"]) for a in live]]),
+                torch.tensor([[int(observations[names[a]]["last_result"]) for a in live]]),
+                torch.ones(1, len(live), dtype=torch.bool),
+                communicate=self.variant.communication,
             )
             scores = (
                 torch.log_softmax(dx, -1)[:, :, None, None]
@@ -137,31 +320,46 @@ class LearnedAgent:
                 + torch.log_softmax(rot, -1)[:, None, None, :]
             )  # (agents, 9, 9, 4)
             scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
-            actions, acting = {}, {}
-            for row, a in enumerate(active):
+            acting: dict[str, tuple[int, Subtask]] = {}
+            for row, a in enumerate(live):
                 name = names[a]
                 obs = observations[name]
                 pose = env.world_state.agents[a].pose
-                if not queues[a]:
+                act = interaction_index(subtasks[row])
+                if state.current[a] is None:
                     move = 0
-                elif obs["action_mask"][interaction_index(queues[a][0])]:
-                    move = interaction_index(queues[a][0])
-                    acting[name] = a
+                elif act is not None and obs["action_mask"][act]:
+                    move = act
+                    acting[name] = (a, subtasks[row])
                 else:
-                    flat = scores[row].reshape(-1)
-                    if obs["last_result"] == FAILED or last_pose[a] == pose:
-                        p = torch.softmax(flat, -1).double().numpy()
-                        choice = int(rng.choice(len(p), p=p / p.sum()))
-                    else:
-                        choice = int(flat.argmax())
-                    i, rest = divmod(choice, 36)
-                    j, r = divmod(rest, 4)
-                    move = SubgoalParallelEnv.move_index(i - REACH, j - REACH, r)
+                    move = self._move(scores[row], obs["map"], obs, last_pose[a] == pose, rng)
                 actions[name] = move
                 prev[a] = move
                 last_pose[a] = pose
             observations, _, _, _, infos = env.step(actions)
-            for name, a in acting.items():
+            for name, (a, subtask) in acting.items():
                 if infos[name]["result"] == "ok":
-                    queues[a].pop(0)
+                    chain = state.chains[state.current[a]]
+                    chain.stage += 1
+                    released = chain.done or subtask[0] == PUT
+                    chain.holder = None if released else a
         return {"episode_id": episode_id, "actions": env.low_level_actions}
+
+    @staticmethod
+    def _move(scores: torch.Tensor, sem_map: np.ndarray, obs, stuck: bool, rng) -> int:
+        """The sub-goal move: the best-scoring one not aimed at a seen wall (drawn from the
+        scores after a failure or when the agent did not move)."""
+        near = slice(RADIUS - REACH, RADIUS + REACH + 1)
+        wall = sem_map[WALL, near, near]
+        # grid row RADIUS - dy is dy cells ahead, column RADIUS + dx is dx cells to the right
+        blocked = torch.from_numpy(np.ascontiguousarray(wall[::-1].T.astype(bool)))  # [dx, dy]
+        scores = scores.masked_fill(blocked[:, :, None], -1e9)
+        flat = scores.reshape(-1)
+        if obs["last_result"] == FAILED or stuck:
+            p = torch.softmax(flat, -1).double().numpy()
+            choice = int(rng.choice(len(p), p=p / p.sum()))
+        else:
+            choice = int(flat.argmax())
+        i, rest = divmod(choice, 36)
+        j, r = divmod(rest, 4)
+        return SubgoalParallelEnv.move_index(i - REACH, j - REACH, r)

@@ -131,14 +131,19 @@ class Planner(nn.Module):
             out.append(self.recep_head(hidden))
         return torch.stack(out, 1)
 
-    def distances(self, sm: torch.Tensor, spatial: torch.Tensor) -> torch.Tensor:
-        """(B, N_TYPES): predicted steps / DISTANCE_SCALE to every type, per agent."""
+    def distances(
+        self, sm: torch.Tensor, spatial: torch.Tensor, types: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """(B, C): predicted steps / DISTANCE_SCALE to every type (C = N_TYPES), or to the
+        type channels ``types`` (C = len(types)), per agent."""
         b, h = sm.shape
-        o = self.types.weight[1:].unsqueeze(0).expand(b, N_TYPES, h)  # (B, C, h)
+        table = self.types.weight[1:] if types is None else self.types.weight[1:][types]
+        c = table.shape[0]
+        o = table.unsqueeze(0).expand(b, c, h)  # (B, C, h)
         scores = torch.softmax(o @ spatial.transpose(1, 2) / h**0.5, -1)  # (B, C, 25)
         att = scores @ spatial  # (B, C, h)
-        fused, _ = self.dist_lstm(torch.cat([att, o], -1).reshape(b * N_TYPES, 2 * h))
-        both = torch.cat([sm.unsqueeze(1).expand(b, N_TYPES, h), fused.reshape(b, N_TYPES, h)], -1)
+        fused, _ = self.dist_lstm(torch.cat([att, o], -1).reshape(b * c, 2 * h))
+        both = torch.cat([sm.unsqueeze(1).expand(b, c, h), fused.reshape(b, c, h)], -1)
         return self.dist_head(both).squeeze(-1)
 
     def subgoals(
@@ -150,9 +155,11 @@ class Planner(nn.Module):
         held: torch.Tensor,
         result: torch.Tensor,
         present: torch.Tensor,
+        communicate: bool = True,
     ):
         """Sub-goal logits per agent of groups (G, A): sm (G, A, h), spatial (G, A, 25, h),
-        subtask (G, A, 3), prev / held / result (G, A); returns dx, dy, rot, stop."""
+        subtask (G, A, 3), prev / held / result (G, A); returns dx, dy, rot, stop. Without
+        ``communicate`` each agent's attention sees only itself."""
         g, a, h = sm.shape
         s = torch.relu(
             self.subtask(
@@ -171,7 +178,11 @@ class Planner(nn.Module):
         flat = lambda t: t.reshape(g * a, -1)  # noqa: E731
         f, _ = self.fuse(torch.cat([flat(atts), flat(s), flat(a_prev), flat(sm)], -1))
         f = f.reshape(g, a, h)
-        c, _ = self.communication(f, f, f, key_padding_mask=~present)
+        if communicate:
+            c, _ = self.communication(f, f, f, key_padding_mask=~present)
+        else:
+            alone = ~torch.eye(a, dtype=torch.bool)  # True: not attended
+            c, _ = self.communication(f, f, f, attn_mask=alone)
         hidden, _ = self.policy(
             torch.cat([flat(f), flat(s), flat(a_prev), flat(atts), flat(c)], -1)
         )
