@@ -52,6 +52,35 @@ def test_shards_hold_every_sample_with_a_manifest(exported):
     assert np.all(first["stop"][moves] == 0) and np.all(first["rot"][moves] >= 0)
 
 
+def test_the_fast_path_writes_the_reference_samples(dataset, exported, tmp_path):
+    out, summary = exported
+    fast = SampleSet(out).arrays()
+    for split in ("train", "valid_unseen"):
+        where = tmp_path / f"ref-{split}"
+        reference = export_split(dataset / split, where, 40, progress=False, reference=True)
+        expected = SampleSet(where).arrays()
+        if split == "train":
+            got = fast
+            assert reference.samples == summary.samples
+        else:
+            export_split(dataset / split, tmp_path / "fast", shard_size=40, progress=False)
+            got = SampleSet(tmp_path / "fast").arrays()
+        assert set(got) == set(expected) == set(FIELDS)
+        for key in FIELDS:
+            assert got[key].dtype == expected[key].dtype, key
+            assert np.array_equal(got[key], expected[key]), (split, key)
+        assert len(expected["episode"]) > 100
+
+
+def test_workers_write_the_same_shards(dataset, exported, tmp_path):
+    out, _ = exported
+    export_split(dataset / "train", tmp_path / "two", shard_size=40, progress=False, workers=2)
+    one = json.loads((out / MANIFEST).read_text())
+    two = json.loads((tmp_path / "two" / MANIFEST).read_text())
+    assert [s["sha256"] for s in one["shards"]] == [s["sha256"] for s in two["shards"]]
+    assert one["episodes"] == two["episodes"]
+
+
 def test_shuffled_batches_are_seeded_and_easy_selects_easy(exported):
     out, _ = exported
     samples = SampleSet(out)

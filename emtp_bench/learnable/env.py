@@ -116,39 +116,13 @@ class LearnableParallelEnv(ParallelEnv):
         return self._act_space
 
     # translation ----------------------------------------------------------------------------
-    def _low_mask(self, n: int) -> np.ndarray:
-        """The wrapped low-level mask (``5 + kind * n_objects + k``) of agent ``n``."""
-        return EmtpParallelEnv._mask(self.base, n)
-
     def typed_mask(self, n: int) -> np.ndarray:
         """int8 ``(n_actions,)``: the learnable action mask of agent ``n``."""
-        mask = np.zeros(self.n_actions, dtype=np.int8)
-        mask[: self._first] = 1
-        low = self._low_mask(n)
-        m = self.base.n_objects
-        for kind in range(N_KINDS):
-            ks = np.flatnonzero(low[N_NAV + kind * m : N_NAV + (kind + 1) * m])
-            mask[self._first + kind * N_TYPES + self._type_channel[ks]] = 1
-        return mask
+        return typed_mask(self.base, self._type_channel, self.kind, n)
 
     def resolve(self, n: int, move: int) -> tuple[int, bool]:
         """(wrapped move index, whether the typed target type is absent from the scene)."""
-        if not 0 <= move < self.n_actions:
-            raise EmtpError(f"action index {move} outside 0..{self.n_actions - 1}")
-        if move < self._first:
-            return move, False
-        kind, channel = divmod(move - self._first, N_TYPES)
-        candidates = self.world.indices_of_type.get(_TYPES_BY_CHANNEL[channel], ())
-        if not candidates:
-            return (WAIT if self.kind == "low" else STAY), True
-        m = self.base.n_objects
-        low = self._low_mask(n)
-        chosen = next((k for k in candidates if low[N_NAV + kind * m + k]), None)
-        if chosen is None:
-            reach = set(self.base._in_reach(self.base.world_state.agents[n].pose))
-            chosen = next((k for k in candidates if k in reach), candidates[0])
-        base_first = N_NAV if self.kind == "low" else first_interaction("subgoal")
-        return base_first + kind * m + chosen, False
+        return resolve(self.base, self.kind, n, move)
 
     def _split(self, agent: str, action: Any) -> tuple[int, np.ndarray | None]:
         move, message = split_move(agent, action, "vector")
@@ -247,3 +221,39 @@ class LearnableParallelEnv(ParallelEnv):
 
 
 _TYPES_BY_CHANNEL: tuple[str, ...] = tuple(sorted(TYPE_IDS, key=TYPE_IDS.__getitem__))
+
+
+def typed_mask(base: EmtpParallelEnv, type_channel: np.ndarray, kind: str, n: int) -> np.ndarray:
+    """int8 ``(n_moves(kind),)``: the learnable action mask of agent ``n`` of ``base``
+    (``type_channel[k]``: object ``k``'s type id - 1)."""
+    first = first_interaction(kind)
+    mask = np.zeros(n_moves(kind), dtype=np.int8)
+    mask[:first] = 1
+    low = EmtpParallelEnv._mask(base, n)  # the low-level mask, 5 + kind * n_objects + k
+    m = base.n_objects
+    for interaction in range(N_KINDS):
+        ks = np.flatnonzero(low[N_NAV + interaction * m : N_NAV + (interaction + 1) * m])
+        mask[first + interaction * N_TYPES + type_channel[ks]] = 1
+    return mask
+
+
+def resolve(base: EmtpParallelEnv, kind: str, n: int, move: int) -> tuple[int, bool]:
+    """(``base`` move index, whether the typed target type is absent from the scene) of
+    agent ``n``'s learnable move (see the module docstring)."""
+    n_actions, first = n_moves(kind), first_interaction(kind)
+    if not 0 <= move < n_actions:
+        raise EmtpError(f"action index {move} outside 0..{n_actions - 1}")
+    if move < first:
+        return move, False
+    interaction, channel = divmod(move - first, N_TYPES)
+    candidates = base.world.indices_of_type.get(_TYPES_BY_CHANNEL[channel], ())
+    if not candidates:
+        return (WAIT if kind == "low" else STAY), True
+    m = base.n_objects
+    low = EmtpParallelEnv._mask(base, n)
+    chosen = next((k for k in candidates if low[N_NAV + interaction * m + k]), None)
+    if chosen is None:
+        reach = set(base._in_reach(base.world_state.agents[n].pose))
+        chosen = next((k for k in candidates if k in reach), candidates[0])
+    base_first = N_NAV if kind == "low" else first_interaction("subgoal")
+    return base_first + interaction * m + chosen, False

@@ -27,8 +27,8 @@ import numpy as np
 from emtp_bench import EmtpError
 from emtp_bench.io.manifest import sha256_file
 from emtp_bench.rng import make_rng
-from reference_agents.learned.export import FORMAT, MANIFEST
-from reference_agents.learned.samples import FIELDS, SETTINGS, unpack_map, unpack_mask
+from reference_agents.learned.export import FORMATS, MANIFEST
+from reference_agents.learned.samples import FIELDS, SETTINGS, read_shard, unpack_map, unpack_mask
 
 
 class SampleSet:
@@ -43,9 +43,10 @@ class SampleSet:
             self.manifest = json.loads(manifest.read_text(encoding="utf-8"))
         except json.JSONDecodeError as exc:
             raise EmtpError(f"{manifest}: not JSON ({exc.msg}, line {exc.lineno})") from None
-        if self.manifest.get("format") != FORMAT:
+        if self.manifest.get("format") not in FORMATS:
             raise EmtpError(
-                f"{manifest}: format {self.manifest.get('format')!r}, expected {FORMAT}"
+                f"{manifest}: format {self.manifest.get('format')!r}, expected one of "
+                f"{', '.join(FORMATS)}"
             )
         if set(self.manifest["fields"]) != set(FIELDS):
             raise EmtpError(f"{manifest}: fields differ from this version's samples")
@@ -65,8 +66,7 @@ class SampleSet:
     def shards(self, order: list[int] | None = None) -> Iterator[dict[str, np.ndarray]]:
         names = [s["file"] for s in self.manifest["shards"]]
         for k in order if order is not None else range(len(names)):
-            with np.load(self.path / names[k]) as arrays:
-                yield {key: arrays[key] for key in arrays.files}
+            yield read_shard(self.path / names[k])
 
     def arrays(self, select: Callable | None = None) -> dict[str, np.ndarray]:
         """Every (selected) sample in one dict of packed arrays (small sets only)."""

@@ -5,15 +5,20 @@ the learnable sub-goal environment; before every window each acting agent gives 
 (:mod:`.samples`): its observation, its next sub-goal (relative to where it stands now,
 clipped to 4 cells), the task's receptacle, and the path distance (low-level steps over
 (cell, heading) states, with the simulator's rules) from its pose to the nearest
-interaction pose of every object type present. Samples go to ``shard-NNNNN.npz`` files of
+interaction pose of every object type present. Samples go to ``shard-NNNNN.arrow`` files of
 at most ``shard_size`` samples (written atomically, one in memory at a time) and
 ``manifest.json`` lists the shards with counts and sha256, the episodes with their
 re-execution (steps, success, the expert's L), and the source split's manifest sha256.
+
+:func:`export_episode` is the definition (the learnable environment as a training loop
+sees it); :func:`export_split` runs the fast path of :mod:`.replay`, which writes the same
+samples, unless ``reference=True``. With ``workers > 1`` runs of consecutive episodes
+(one scene at a time) go to that many processes and come back in order, so the shards are
+the same bytes for any number of workers.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import time
 from dataclasses import dataclass
@@ -22,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from emtp_bench import EmtpError
-from emtp_bench.io.atomic import atomic_write_bytes, atomic_write_text
+from emtp_bench.io.atomic import atomic_write_text
 from emtp_bench.io.manifest import sha256_file
 from emtp_bench.learnable import make_learnable_env
 from emtp_bench.learnable.spaces import N_TYPES
@@ -31,13 +36,25 @@ from emtp_bench.nav import UNREACHABLE
 from emtp_bench.nav.paths import field_cache
 from emtp_bench.records.task import TASK_TYPES
 from emtp_bench.scoring.split import SplitData, split_manifest_sha256
-from emtp_bench.sim.subgoal import FIRST_INTERACTION, REACH, SubgoalParallelEnv
 from emtp_bench.sim.world import moved_anchors
-from reference_agents.learned.samples import FIELDS, NO_SUBGOAL, SETTINGS, empty_block
-from reference_agents.learned.subgoals import Subgoal, egocentric, windows
+from reference_agents.learned.samples import (
+    FIELDS,
+    NO_SUBGOAL,
+    SETTINGS,
+    SHARD_SUFFIX,
+    empty_block,
+    write_shard,
+)
+from reference_agents.learned.subgoals import (
+    Subgoal,
+    next_interactions,
+    subgoal_index,
+    windows,
+)
 
 MANIFEST = "manifest.json"
-FORMAT = "emtp-learn-samples/1"
+FORMAT = "emtp-learn-samples/2"
+FORMATS = ("emtp-learn-samples/1", FORMAT)  # 1: .npz shards (read, no longer written)
 
 
 @dataclass(frozen=True)
@@ -54,44 +71,8 @@ class ExportSummary:
         return self.samples / self.seconds if self.seconds > 0 else 0.0
 
 
-def subgoal_index(current: tuple[int, int, int], sub: Subgoal, types: tuple[str, ...]):
-    """(index, dx + 4, dy + 4, rot, stop) of a sub-goal for an agent at ``current``."""
-    if sub.kind == "stop":
-        return 0, -1, -1, -1, 1
-    if sub.kind == "act":
-        channel = TYPE_IDS[types[sub.target]] - 1
-        return FIRST_INTERACTION + sub.interaction * N_TYPES + channel, -1, -1, -1, 1
-    dx, dy, rot = egocentric(current, sub.pose)
-    dx, dy = max(-REACH, min(REACH, dx)), max(-REACH, min(REACH, dy))
-    return SubgoalParallelEnv.move_index(dx, dy, rot), dx + REACH, dy + REACH, rot, 0
-
-
-def _next_interactions(wins, world) -> list[list[tuple[int, int, int]]]:
-    """Per window and agent, (kind + 1, object type id, receptacle type id) of the agent's
-    next interaction from that window on (zeros when none is left)."""
-    n = len(wins[0].subgoals) if wins else 0
-    out = [[(0, 0, 0)] * n for _ in wins]
-    held = [0] * n  # type id each agent will carry when that interaction comes
-    upcoming: list[tuple[int, int, int]] = [(0, 0, 0)] * n
-    for w in range(len(wins) - 1, -1, -1):
-        for a, sub in enumerate(wins[w].subgoals):
-            if sub is not None and sub.kind == "act":
-                target = TYPE_IDS[world.types[sub.target]]
-                upcoming[a] = (sub.interaction + 1, target, 0)
-            out[w][a] = upcoming[a]
-    # fill the carried object of put/process interactions walking forwards
-    for w, win in enumerate(wins):
-        for a, sub in enumerate(win.subgoals):
-            kind, target, _ = out[w][a]
-            if kind > 1:
-                out[w][a] = (kind, held[a], target)
-            if sub is not None and sub.kind == "act":
-                held[a] = TYPE_IDS[world.types[sub.target]] if sub.interaction == 0 else 0
-    return out
-
-
 class _Shards:
-    """Samples buffered up to one shard, then written as ``shard-NNNNN.npz``."""
+    """Samples buffered up to one shard, then written as ``shard-NNNNN.arrow``."""
 
     def __init__(self, out: Path, shard_size: int):
         self.out = out
@@ -101,19 +82,31 @@ class _Shards:
         self.written: list[dict] = []
 
     def add(self, values: dict) -> None:
+        """One sample (a value per field)."""
         for key, value in values.items():
             self.block[key][self.fill] = value
         self.fill += 1
         if self.fill == self.size:
             self.flush()
 
+    def extend(self, arrays: dict[str, np.ndarray]) -> None:
+        """Samples given as one array per field (the same length each)."""
+        n = len(arrays["episode"])
+        lo = 0
+        while lo < n:
+            take = min(n - lo, self.size - self.fill)
+            for key, block in self.block.items():
+                block[self.fill : self.fill + take] = arrays[key][lo : lo + take]
+            self.fill += take
+            lo += take
+            if self.fill == self.size:
+                self.flush()
+
     def flush(self) -> None:
         if not self.fill:
             return
-        name = f"shard-{len(self.written):05d}.npz"
-        buffer = io.BytesIO()
-        np.savez_compressed(buffer, **{k: v[: self.fill] for k, v in self.block.items()})
-        atomic_write_bytes(self.out / name, buffer.getvalue())
+        name = f"shard-{len(self.written):05d}{SHARD_SUFFIX}"
+        write_shard(self.out / name, {k: v[: self.fill] for k, v in self.block.items()})
         self.written.append(
             {"file": name, "samples": self.fill, "sha256": sha256_file(self.out / name)}
         )
@@ -143,7 +136,7 @@ def export_episode(data: SplitData, episode_id: str, demo: dict, task: dict, ind
     env = make_learnable_env(data, episode_id, communication=False, action_space="subgoal")
     world = env.world
     wins = windows(world, info.starts, demo["actions"])
-    upcoming = _next_interactions(wins, world)
+    upcoming = next_interactions(wins, world)
     fields = field_cache(world.grid)
     receptacle = TYPE_IDS.get(task["receptacle"], 0)
     per_object = np.zeros(FIELDS["object_receptacles"][1], dtype=np.int16)
@@ -172,7 +165,7 @@ def export_episode(data: SplitData, episode_id: str, demo: dict, task: dict, ind
                 if value < UNREACHABLE:
                     distance[c] = value
             seen = np.zeros(N_TYPES, dtype=np.uint8)
-            seen[env._type_channel[list(env.maps.known[a])]] = 1
+            seen[env._type_channel[env.maps.known_objects(a)]] = 1
             sink(
                 {
                     "map_bits": np.packbits(obs["map"].ravel()),
@@ -210,51 +203,38 @@ def export_split(
     shard_size: int = 2048,
     limit: int | None = None,
     progress: bool = True,
+    reference: bool = False,
+    workers: int = 1,
 ) -> ExportSummary:
-    """Export every demonstration of ``split_dir`` (the first ``limit``) into ``out``."""
-    from emtp_bench.io.parquet import read_table
-    from emtp_bench.records.episode import DemonstrationRow
-    from emtp_bench.records.task import TaskRow
+    """Export every demonstration of ``split_dir`` (the first ``limit``) into ``out``
+    (see the module docstring for ``reference`` and ``workers``)."""
     from reference_agents.runner import _progress_bar
 
+    start = time.perf_counter()
     if shard_size < 1:
         raise EmtpError(f"--shard-size must be at least 1, got {shard_size}")
-    data = SplitData(split_dir)
-    if data.public:
-        raise EmtpError(f"{data.path} is a public split: it ships no demonstrations to export")
+    if workers < 1:
+        raise EmtpError(f"--workers must be at least 1, got {workers}")
+    job = _Job(split_dir, limit)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    for old in out.glob("shard-*.npz"):
+    for old in [*out.glob("shard-*.npz"), *out.glob(f"shard-*{SHARD_SUFFIX}")]:
         old.unlink()
-    demos = {
-        r["episode_id"]: r
-        for r in read_table(data.path / "demonstrations.parquet", DemonstrationRow).to_pylist()
-    }
-    tasks = {r["task_id"]: r for r in read_table(data.path / "tasks.parquet", TaskRow).to_pylist()}
-    ids = sorted(demos)[:limit] if limit is not None else sorted(demos)
     shards = _Shards(out, shard_size)
     episodes = []
     total = 0
-
-    def sink(values: dict) -> None:
-        nonlocal total
-        shards.add(values)
-        total += 1
-
-    start = time.perf_counter()
-    with _progress_bar(progress, "export", len(ids)) as advance:
-        for index, episode_id in enumerate(ids):
-            info = data.episodes[episode_id]
-            before = total
-            steps, success = export_episode(
-                data, episode_id, demos[episode_id], tasks[info.task_id], index, sink
-            )
+    with _progress_bar(progress, "export", len(job.ids)) as advance:
+        for episode_id, arrays, steps, success in _results(job, reference, workers):
+            info = job.data.episodes[episode_id]
+            shards.extend(arrays)
+            n = len(arrays["episode"])
+            total += n
             episodes.append(
                 {
                     "episode_id": episode_id,
                     "setting": info.setting,
                     "task_type": info.task_type,
-                    "samples": total - before,
+                    "samples": n,
                     "steps": steps,
                     "success_step": success,
                     "expert_steps": info.expert_steps,
@@ -262,11 +242,10 @@ def export_split(
             )
             advance(1)
     shards.flush()
-    seconds = time.perf_counter() - start
     manifest = {
         "format": FORMAT,
-        "split": str(data.path),
-        "split_manifest_sha256": split_manifest_sha256(data.path),
+        "split": str(job.data.path),
+        "split_manifest_sha256": split_manifest_sha256(job.data.path),
         "samples": total,
         "fields": {
             k: {"dtype": d, "shape": list(s), "doc": doc} for k, (d, s, doc) in FIELDS.items()
@@ -280,4 +259,113 @@ def export_split(
         for e in episodes
         if e["success_step"] is not None and e["success_step"] <= e["expert_steps"]
     )
-    return ExportSummary(out, len(ids), total, len(shards.written), seconds, reached)
+    seconds = time.perf_counter() - start
+    return ExportSummary(out, len(job.ids), total, len(shards.written), seconds, reached)
+
+
+class _Job:
+    """A split's demonstrations and tasks, read once (and inherited by forked workers)."""
+
+    def __init__(self, split_dir: Path | str, limit: int | None):
+        from emtp_bench.io.parquet import read_table
+        from emtp_bench.learnable.split_env import instructions_of
+        from emtp_bench.records.episode import DemonstrationRow
+        from emtp_bench.records.task import TaskRow
+
+        self.data = SplitData(split_dir)
+        if self.data.public:
+            raise EmtpError(
+                f"{self.data.path} is a public split: it ships no demonstrations to export"
+            )
+        path = self.data.path
+        self.demos = {
+            r["episode_id"]: r
+            for r in read_table(path / "demonstrations.parquet", DemonstrationRow).to_pylist()
+        }
+        tasks = read_table(path / "tasks.parquet", TaskRow).to_pylist()
+        self.tasks = {r["task_id"]: r for r in tasks}
+        self.instructions = instructions_of(path)
+        ids = sorted(self.demos)
+        self.ids = ids[:limit] if limit is not None else ids
+
+    def reference(self, index: int) -> tuple[dict[str, np.ndarray], int, int | None]:
+        """Episode ``index`` by :func:`export_episode`, as arrays."""
+        episode_id = self.ids[index]
+        rows: list[dict] = []
+        task = self.tasks[self.data.episodes[episode_id].task_id]
+        steps, success = export_episode(
+            self.data, episode_id, self.demos[episode_id], task, index, rows.append
+        )
+        block = empty_block(len(rows))
+        for r, values in enumerate(rows):
+            for key, value in values.items():
+                block[key][r] = value
+        return block, steps, success
+
+    def fast(self, index: int, cache) -> tuple[dict[str, np.ndarray], int, int | None]:
+        """Episode ``index`` by :func:`.replay.export_episode_fast`."""
+        from reference_agents.learned.replay import export_episode_fast
+
+        episode_id = self.ids[index]
+        info = self.data.episodes[episode_id]
+        return export_episode_fast(
+            self.data,
+            episode_id,
+            self.demos[episode_id],
+            self.tasks[info.task_id],
+            index,
+            cache,
+            self.instructions[info.task_id].vector(),
+        )
+
+    def runs(self, most: int = 64) -> list[range]:
+        """Consecutive episode indices, one scene each and at most ``most`` long."""
+        out: list[range] = []
+        lo = 0
+        for k in range(1, len(self.ids) + 1):
+            if (
+                k == len(self.ids)
+                or k - lo >= most
+                or self.data.episodes[self.ids[k]].scene_id
+                != self.data.episodes[self.ids[lo]].scene_id
+            ):
+                out.append(range(lo, k))
+                lo = k
+        return out
+
+
+_WORKER_JOB: _Job | None = None
+
+
+def _run(job: _Job, indices: range, reference: bool) -> list[tuple]:
+    from reference_agents.learned.replay import SceneCache
+
+    cache = SceneCache()
+    out = []
+    for index in indices:
+        arrays, steps, success = job.reference(index) if reference else job.fast(index, cache)
+        out.append((job.ids[index], arrays, steps, success))
+    return out
+
+
+def _run_in_worker(args: tuple[range, bool]) -> list[tuple]:
+    return _run(_WORKER_JOB, *args)
+
+
+def _results(job: _Job, reference: bool, workers: int):
+    """(episode id, arrays, steps, success step) of every episode, in order."""
+    global _WORKER_JOB
+    runs = job.runs()
+    if workers == 1 or len(runs) < 2:
+        for indices in runs:
+            yield from _run(job, indices, reference)
+        return
+    from emtp_bench.processes import worker_pool
+
+    _WORKER_JOB = job  # inherited by the forked workers
+    try:
+        with worker_pool(min(workers, len(runs))) as pool:
+            for batch in pool.imap(_run_in_worker, [(r, reference) for r in runs]):
+                yield from batch
+    finally:
+        _WORKER_JOB = None

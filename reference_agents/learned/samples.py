@@ -1,14 +1,22 @@
-"""The fields of one exported training sample (per agent and sub-goal step).
+"""The fields of one exported training sample (per agent and sub-goal step), and shards.
 
 ``FIELDS`` maps each field to its stored dtype and per-sample shape; ``map_bits`` and
 ``mask_bits`` hold ``np.packbits`` of the flattened ``map`` and ``action_mask`` of the
 learnable sub-goal observation (:mod:`emtp_bench.learnable`), which the iterator unpacks.
+
+A shard is an Arrow IPC file (``shard-NNNNN.arrow``, buffers compressed with zstd): one
+column per field, a fixed-size list of the field's dtype for fields with a shape.
+:func:`read_shard` also reads the ``.npz`` shards of format 1 (one array per field).
 """
 
 from __future__ import annotations
 
-import numpy as np
+from pathlib import Path
 
+import numpy as np
+import pyarrow as pa
+
+from emtp_bench.io.atomic import atomic_open
 from emtp_bench.learnable.semantic_map import N_CHANNELS, WINDOW
 from emtp_bench.learnable.spaces import N_SUBGOAL
 from emtp_bench.learnable.vocab import INSTRUCTION_LENGTH, MAX_OBJECTS, N_TYPES
@@ -60,3 +68,47 @@ def unpack_map(bits: np.ndarray) -> np.ndarray:
 
 def unpack_mask(bits: np.ndarray) -> np.ndarray:
     return np.unpackbits(bits, axis=-1, count=N_SUBGOAL)
+
+
+SHARD_SUFFIX = ".arrow"
+_IPC = pa.ipc.IpcWriteOptions(compression=pa.Codec("zstd", compression_level=3))
+
+
+def shard_table(arrays: dict[str, np.ndarray]) -> pa.Table:
+    """The Arrow table of one shard's arrays (``FIELDS`` order)."""
+    columns = {}
+    for key, (dtype, shape, _) in FIELDS.items():
+        values = np.ascontiguousarray(arrays[key], dtype=dtype)
+        if shape:
+            width = int(np.prod(shape))
+            flat = pa.array(values.reshape(-1))
+            columns[key] = pa.FixedSizeListArray.from_arrays(flat, width)
+        else:
+            columns[key] = pa.array(values)
+    return pa.table(columns)
+
+
+def write_shard(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Write one shard atomically (see the module docstring)."""
+    table = shard_table(arrays)
+    with atomic_open(path) as handle, pa.ipc.new_file(handle, table.schema, options=_IPC) as out:
+        out.write_table(table)
+
+
+def read_shard(path: Path) -> dict[str, np.ndarray]:
+    """A shard's arrays (``.arrow``, or a format-1 ``.npz``)."""
+    if path.suffix == ".npz":
+        with np.load(path) as arrays:
+            return {key: arrays[key] for key in arrays.files}
+    with pa.memory_map(str(path)) as source:
+        table = pa.ipc.open_file(source).read_all()
+    out = {}
+    for key in table.column_names:
+        column = table.column(key).combine_chunks()
+        dtype, shape, _ = FIELDS.get(key, (None, (), ""))
+        if pa.types.is_fixed_size_list(column.type):
+            values = column.values.to_numpy(zero_copy_only=False)
+            out[key] = values.reshape(len(column), *shape).copy()
+        else:
+            out[key] = column.to_numpy(zero_copy_only=False).copy()
+    return out

@@ -17,9 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from emtp_bench.learnable.spaces import N_TYPES
+from emtp_bench.learnable.vocab import TYPE_IDS
 from emtp_bench.nav.grid import HEADING_STEPS
 from emtp_bench.sim.actions import PICKUP, STOP, parse_action
-from emtp_bench.sim.subgoal import REACH
+from emtp_bench.sim.subgoal import FIRST_INTERACTION, REACH, SubgoalParallelEnv
 from emtp_bench.sim.transition import transition
 from emtp_bench.sim.world import World
 
@@ -130,4 +132,49 @@ def windows(world: World, starts, actions) -> list[Window]:
     return out
 
 
-__all__ = ["Subgoal", "Window", "egocentric", "expert_poses", "windows", "within_reach"]
+def subgoal_index(current: tuple[int, int, int], sub: Subgoal, types: tuple[str, ...]):
+    """(index, dx + 4, dy + 4, rot, stop) of a sub-goal for an agent at ``current``."""
+    if sub.kind == "stop":
+        return 0, -1, -1, -1, 1
+    if sub.kind == "act":
+        channel = TYPE_IDS[types[sub.target]] - 1
+        return FIRST_INTERACTION + sub.interaction * N_TYPES + channel, -1, -1, -1, 1
+    dx, dy, rot = egocentric(current, sub.pose)
+    dx, dy = max(-REACH, min(REACH, dx)), max(-REACH, min(REACH, dy))
+    return SubgoalParallelEnv.move_index(dx, dy, rot), dx + REACH, dy + REACH, rot, 0
+
+
+def next_interactions(wins, world) -> list[list[tuple[int, int, int]]]:
+    """Per window and agent, (kind + 1, object type id, receptacle type id) of the agent's
+    next interaction from that window on (zeros when none is left)."""
+    n = len(wins[0].subgoals) if wins else 0
+    out = [[(0, 0, 0)] * n for _ in wins]
+    held = [0] * n  # type id each agent will carry when that interaction comes
+    upcoming: list[tuple[int, int, int]] = [(0, 0, 0)] * n
+    for w in range(len(wins) - 1, -1, -1):
+        for a, sub in enumerate(wins[w].subgoals):
+            if sub is not None and sub.kind == "act":
+                target = TYPE_IDS[world.types[sub.target]]
+                upcoming[a] = (sub.interaction + 1, target, 0)
+            out[w][a] = upcoming[a]
+    # fill the carried object of put/process interactions walking forwards
+    for w, win in enumerate(wins):
+        for a, sub in enumerate(win.subgoals):
+            kind, target, _ = out[w][a]
+            if kind > 1:
+                out[w][a] = (kind, held[a], target)
+            if sub is not None and sub.kind == "act":
+                held[a] = TYPE_IDS[world.types[sub.target]] if sub.interaction == 0 else 0
+    return out
+
+
+__all__ = [
+    "Subgoal",
+    "Window",
+    "egocentric",
+    "expert_poses",
+    "next_interactions",
+    "subgoal_index",
+    "windows",
+    "within_reach",
+]
