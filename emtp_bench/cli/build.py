@@ -113,6 +113,14 @@ def build_command(
         console.print(
             f"Agent placement relaxed for small rooms (docs/tasks_and_episodes.md): {text}"
         )
+    team = report.episode_report.team
+    if team["episodes"]:
+        console.print(
+            f"Type IV expert plans using every agent (team quota): "
+            f"{team['kept_all_agents']} of {team['episodes']} "
+            f"({100 * team['kept_all_agents'] / team['episodes']:.1f}%; first draw "
+            f"{100 * team['first_draw_all_agents'] / team['episodes']:.1f}%)"
+        )
     for scene_id, why in sorted(report.episode_report.scenes_without_episodes.items()):
         console.print(f"No episode in {scene_id}: {why}")
 

@@ -534,6 +534,7 @@ def write_dataset(
         "placement_levels": {
             str(k): v for k, v in sorted(report.episode_report.placement_levels.items())
         },
+        "team_quota": dict(sorted(report.episode_report.team.items())),
         "scenes_without_episodes": dict(
             sorted(report.episode_report.scenes_without_episodes.items())
         ),
