@@ -29,6 +29,12 @@ add a line here with the new values and why.
    Interaction poses and observations change (the tiny build's towel and toilet-paper
    holders gain own-cell headings), so the random agents' action masks and pickups do:
    (0.15, 0.019414, 0.25, 4556) -> (0.2, 0.020993, 0.3, 4534).
+8. Team quota for Type IV (episodes/build.py, TEAM_DRAWS): a tidy-up episode whose expert
+   plan leaves an agent idle redraws its start poses (up to 4 draws, from a stream of its
+   own), so Type IV episodes of the default and paper builds change where the first draw
+   left an agent idle (default: plans using every agent 73.9% -> 89.1% of 624), and the
+   manifest's provenance gains `team_quota`. Types I-III are byte-identical and the tiny
+   recipe has no Type IV: constants unchanged, (0.2, 0.020993, 0.3, 4534).
 """
 
 from __future__ import annotations
