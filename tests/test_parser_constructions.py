@@ -87,7 +87,7 @@ def test_the_labelled_set_covers_every_construction():
         "noun_verb",
         "places",
     }
-    assert len(ROWS) == 74
+    assert len(ROWS) == 81
     assert set(KNOWN_MISREADS) <= {row[1] for row in ROWS}
 
 
@@ -157,6 +157,31 @@ def test_a_vessel_of_water_was_cleaned(parser):
         "CoffeeMachine",
     )
     assert reading(parser, "Put the bowl on the table.")[0] == ("put",)
+
+
+def test_after_and_before_clauses_order_the_actions(parser):
+    assert reading(parser, "Dispose of the egg after rinsing it off.")[0] == ("clean", "throw")
+    assert reading(parser, "Before putting the apple on the table, heat it.")[0] == (
+        "heat",
+        "put",
+    )
+    # without a clause the order is the text's
+    assert reading(parser, "Put the apple on the table and heat it.")[0][0] == "put"
+
+
+def test_places_said_in_turn_are_each_a_put(parser):
+    # the fridge first: the place of cooling, then the counter
+    parsed = parser.parse("Take the glass from the table, to the fridge, to the sink.")
+    assert (parsed.canonical_actions(), parsed.destination) == (("cool", "put"), "SinkBasin")
+    # where the things are is no step ("the apples in the sink")
+    parsed = parser.parse("Bring two apples in the sink to the counter.")
+    assert (parsed.canonical_actions(), parsed.destination) == (("put",), "CounterTop")
+
+
+def test_a_process_word_inside_the_object_phrase_is_a_state(parser):
+    assert reading(parser, "Put the cooked piece of apple on the counter.")[0] == ("heat", "put")
+    # a name that holds a process word is no state ("wash cloth")
+    assert reading(parser, "Put the wash cloth on the counter.")[0] == ("put",)
 
 
 def test_extra_carry_verbs_need_an_object(parser):

@@ -66,6 +66,9 @@ from emtp_bench.tasks.language.vocab import (
 )
 from emtp_bench.tasks.spec import TIDY_OBJECTS
 
+#: nouns whose "of" complement is the place ("the top of the desk", "the base of the
+#: coffee maker", "the door of the fridge")
+OF_PARTS = SPATIAL_WORDS | PART_HEADS
 #: verbs that mean put with a destination; the documented extra ones need a direct object
 CARRIERS = CARRY_VERBS | frozenset(EXTRA_CARRY_VERBS)
 #: "in one of the drawers", "on the second from the bottom shelf": the "of"/"from"
@@ -184,6 +187,7 @@ class InstructionParser:
         self.nlp = nlp if nlp is not None else load_english()
         self._ranked_cache: dict[tuple, list[str]] = {}
         self._scene: frozenset[str] | None = None  # the scene of the text being read
+        self._demoted: set[int] = set()  # participles of the doc being read that are states
 
     # API ------------------------------------------------------------------------------------
     def parse(self, text: str, scene_types: Iterable[str] | None = None) -> ParsedInstruction:
@@ -285,6 +289,25 @@ class InstructionParser:
                 states.append(verb)
                 if prev.i not in {v.i for v in verbs}:
                     verbs.append(prev)
+            elif (
+                prev is not None
+                and verb.tag_ in ("VBN", "VBD")
+                and self.lexicon.state_action(verb.lower_)
+                and prev.lower_ in ("and", ",", "a", "an", "the")
+                and verb.i + 1 < len(doc)
+                and doc[verb.i + 1].pos_ in ("NOUN", "PROPN")
+                and doc[verb.i + 1].dep_ in ("compound", "amod", "nmod")
+            ):  # "put a knife and microwaved/VBD apple slice in the sink"
+                verbs.remove(verb)
+                states.append(verb)
+            elif (
+                verb.dep_ == "acl"
+                and verb.tag_ == "VBN"
+                and verb.head.pos_ in ("NOUN", "PROPN")
+                and self.lexicon.state_action(verb.lower_)
+            ):  # "place a bowl filled/acl with water in the cabinet": how the object is
+                verbs.remove(verb)
+                states.append(verb)
         verbs.sort(key=lambda t: t.i)
         return verbs, states
 
@@ -327,6 +350,7 @@ class InstructionParser:
         verbs, demoted = self._verbs(doc)
         verb_ids = {t.i for t in verbs}
         demoted_ids = {t.i for t in demoted}
+        self._demoted = demoted_ids
         entries: list[_Action] = []
         objects: list[tuple[str, int]] = []  # (type, multiplicity)
         object_tokens: list = []
@@ -386,18 +410,40 @@ class InstructionParser:
                     entries.append(_Action(verb.i, action, None, tidy))
                     entries.append(_Action(verb.i + 0.25, "put", receptacle))
                     continue
-            entries.append(_Action(verb.i, action, receptacle, tidy))
+            if action == "put" and receptacle is not None:
+                # "put it in the fridge, back in the microwave": each place in turn
+                places = self._sibling_places(verb)
+                last = places[-1][1] if places else ""
+                for key, (earlier, word) in enumerate(places[:-1]):
+                    # "bring the apples in the sink to the counter": where they are
+                    if earlier != receptacle and (word == "to" or last != "to"):
+                        entries.append(_Action(verb.i - 0.2 + key * 0.01, "put", earlier))
+            entries.append(_Action(_clause_key(verb), action, receptacle, tidy))
         for noun in (t for t in object_tokens if listed is None or t.i != listed[0]):
             mods = [t for t in noun.subtree if t.i < noun.i and t.dep_ == "amod"]
+            named = set(mentions[noun.i].phrase.split()) if noun.i in mentions else set()
+            mods += [  # "a rinse/compound off bar of soap": a process said of the object
+                t
+                for t in noun.lefts
+                if t.dep_ in ("compound", "nmod")
+                and t.lower_ not in named
+                and self.lexicon.verb_action(t.lemma_.lower()) in PROCESS
+            ]
             mods += [t for t in noun.rights if t.dep_ in ("amod", "acomp", "advmod", "acl")]
             for mod in mods:
                 if mod.i in verb_ids:
                     continue
                 state = self.lexicon.state_action(mod.lower_)
-                if state is None:
+                if state is None and mod.dep_ in ("compound", "nmod"):
+                    state = self.lexicon.verb_action(mod.lemma_.lower())
+                if state not in PROCESS:
                     continue
                 governor = _governing_verb(noun, verb_ids)
-                key = governor.i - 0.5 if mod.i < noun.i and governor is not None else mod.i
+                if governor is None and mod.i < noun.i:  # "Put/amod cooked piece of apple"
+                    earlier = [v for v in verbs if v.i < mod.i]
+                    governor = earlier[-1] if earlier else None
+                before = mod.i < noun.i or mod.dep_ == "acl"  # "a bowl filled/acl with water"
+                key = governor.i - 0.5 if before and governor is not None else mod.i
                 entries.append(_Action(key, state, None))
             if _holds_water(noun):  # "a bowl of water": filled at the sink, cleaned
                 governor = _governing_verb(noun, verb_ids)
@@ -411,11 +457,17 @@ class InstructionParser:
             state = self.lexicon.state_action(tok.lower_)
             if state is None and tok.lower_ in self.lexicon.gerunds:  # "it needs washing"
                 state = self.lexicon.gerunds[tok.lower_] if _needed(tok) else None
+                done = _finished(tok)
+                if done is not None and objects:  # "put it back when done heating"
+                    entries.append(_Action(done.i - 0.4, self.lexicon.gerunds[tok.lower_], None))
+                    continue
             if state and (any(c.i in object_ids for c in tok.children) or _predicated(tok, refs)):
                 entries.append(_Action(tok.i, state, None))
         for state_verb in demoted:
             action = self.lexicon.state_action(state_verb.lower_)
-            entries.append(_Action(state_verb.i - 1.5, action, None))
+            before = [v.i for v in verbs if v.i < state_verb.i]
+            key = max(before) - 0.5 if before else state_verb.i - 1.5
+            entries.append(_Action(key, action, None))
         entries.sort(key=lambda e: e.key)
         if TIDY_OBJECTS[0] <= len(objects) <= TIDY_OBJECTS[1]:  # "clean up" a list: tidy up
             for entry in entries:
@@ -506,6 +558,20 @@ class InstructionParser:
         holders = [verb]
         if verb.dep_ in ("amod", "nmod", "compound") and verb.head.pos_ in ("NOUN", "PROPN"):
             holders.append(verb.head)  # "Put/amod cabbage in the refrigerator"
+        objects = [c for c in verb.children if c.dep_ == "dobj"]
+        holders += [  # "place a bowl filled/acl with water on the counter"
+            c for o in objects for c in o.children if c.i in self._demoted and c.dep_ == "acl"
+        ]
+        holders += [  # "put a knife and microwaved/conj apple slice in the sink"
+            c
+            for c in verb.children
+            if (c.i in self._demoted and c.dep_ == "conj")
+            or (  # "place two cut/advcl up apples on the counter"
+                c.dep_ in ("advcl", "acl")
+                and c.tag_ in ("VBD", "VBN")
+                and c.lemma_.lower() in CUTTING_WORDS
+            )
+        ]
         stack: list[tuple] = []  # (preposition, said relative to something)
         for holder in holders:
             for c in holder.children:
@@ -546,6 +612,8 @@ class InstructionParser:
             if destination and not pobjs:  # "inside of the cupboard"
                 for of in (c for c in prep.children if c.dep_ == "prep" and c.lower_ == "of"):
                     pobjs.extend(c for c in of.children if c.dep_ == "pobj")
+            if destination and not pobjs:  # "secure watch in safe/amod"
+                pobjs = [c for c in prep.children if c.dep_ in ("amod", "compound", "npadvmod")]
             # "in to the bin", "from the counter to the sink"
             stack.extend((c, False) for c in prep.children if c.dep_ == "prep")
             for pobj in (_selected(p) for p in pobjs):
@@ -583,6 +651,31 @@ class InstructionParser:
                     return replace(place, type=surface)
         return None
 
+    def _sibling_places(self, verb) -> list[tuple[str, str]]:
+        """(receptacle, preposition) of the destination phrases hung on ``verb`` itself (or
+        on its "back"), in text order: "take a glass to the fridge, to the sink"."""
+        preps = [c for c in verb.children if c.dep_ == "prep"]
+        for adverb in (c for c in verb.children if c.lower_ in PARTICLE_ADVERBS):
+            preps += [c for c in adverb.children if c.dep_ == "prep"]
+        places = []
+        doc = verb.doc
+        previous = None  # the end of the last phrase read
+        for prep in sorted(preps, key=lambda t: t.i):
+            if prep.lower_ not in DESTINATION_PREPS or prep.lower_ in WEAK_DESTINATIONS:
+                continue
+            # a sequence says each place after a comma, "then" or "back" ("in the fridge
+            # on the top shelf" is one place)
+            between = {t.lower_ for t in doc[previous : prep.i]} if previous is not None else set()
+            if previous is not None and not between & {",", ";", "then", "back", "and"}:
+                places = places[:-1]
+            for pobj in (c for c in prep.children if c.dep_ == "pobj"):
+                place = self._place_mention(_selected(pobj))
+                if place is not None:
+                    places.append((place.type, prep.lower_))
+            pobjs = [c for c in prep.children if c.dep_ == "pobj"]
+            previous = (pobjs[-1] if pobjs else prep).right_edge.i + 1
+        return places
+
     def _place_mention(self, noun) -> Mention | None:
         """The receptacle a destination noun names; a verb-tagged one may complete a name
         with its object ("to end/VERB table/dobj"), a part word may be followed by the
@@ -595,14 +688,17 @@ class InstructionParser:
                     return Mention(phrase, "receptacle", found, obj.i, _determiner(noun))
         place = self._resolve_mention(noun, "receptacle")
         doc = noun.doc
+        lemma = noun.lemma_.lower()
         if (
-            (place is None or place.phrase == noun.lemma_.lower())
-            and noun.lemma_.lower() in PART_HEADS
+            (place is None or (place.phrase == lemma and lemma in PART_HEADS))
             and noun.i + 1 < len(doc)
             and doc[noun.i + 1].pos_ in ("NOUN", "PROPN")
             and doc[noun.i + 1].head.i != noun.i
-        ):
-            return self._resolve_mention(doc[noun.i + 1], "receptacle") or place
+        ):  # "in the bathroom/pobj sink/compound cabinet/npadvmod": the run's last noun
+            tail = doc[noun.i + 1]
+            while tail.dep_ == "compound" and tail.head.i == tail.i + 1:
+                tail = tail.head
+            return self._resolve_mention(tail, "receptacle") or place
         return place
 
     def _source_mention(self, doc) -> Mention | None:
@@ -696,7 +792,7 @@ class InstructionParser:
         if tok.dep_ == "pobj":
             prep = tok.head
             owner = prep.head
-            if prep.lower_ == "of" and owner.lemma_.lower() in PIECE_WORDS | SPATIAL_WORDS:
+            if prep.lower_ == "of" and owner.lemma_.lower() in PIECE_WORDS | OF_PARTS:
                 return self._role(owner)
             if prep.lower_ == "of" and (
                 owner.lower_ == "rid" or self.lexicon.verb_action(f"{owner.lemma_.lower()} of")
@@ -720,7 +816,7 @@ class InstructionParser:
 
     def _of_complement(self, tok):
         """The "of" complement of a portion or place word ("slice of bread", "top of")."""
-        if tok.lemma_.lower() not in PIECE_WORDS | SPATIAL_WORDS:
+        if tok.lemma_.lower() not in PIECE_WORDS | OF_PARTS:
             return None
         return self._of_object(tok)
 
@@ -848,6 +944,39 @@ def _predicated(tok, refs: set[int]) -> bool:
     return any(c.i in refs and c.dep_ in said_of for h in holders for c in h.children)
 
 
+def _clause_key(verb) -> float:
+    """Where a verb's action falls in the order of execution: its position, but a verb of
+    an "after"/"once" clause comes before the verb it hangs on and one of a "before" clause
+    after it ("dispose of it after rinsing it", "before putting it away, heat it")."""
+    node = verb
+    while node.dep_ == "conj" and node.head.i != node.i:
+        node = node.head
+    marker = node.head if node.dep_ == "pcomp" else None
+    if marker is None:
+        marker = next((c for c in node.children if c.dep_ == "mark"), None)
+        main = node.head if marker is not None and node.dep_ == "advcl" else None
+    else:
+        main = marker.head
+    if marker is None or main is None or main.i == node.i:
+        return float(verb.i)
+    shift = (verb.i - node.i) * 0.01
+    if marker.lower_ in ("after", "once"):
+        return main.i - 0.4 + shift
+    if marker.lower_ == "before" and verb.i < main.i:
+        return main.i + 0.4 + shift
+    return float(verb.i)
+
+
+def _finished(tok):
+    """The verb a finished process is said under ("put it back when done heating/NOUN"):
+    a gerund that is the object of "done"/"finished"; that clause's head, else None."""
+    head = tok.head
+    if tok.dep_ not in ("dobj", "xcomp", "pcomp") or head.lemma_.lower() not in ("do", "finish"):
+        return None
+    main = head.head if head.dep_ in ("advcl", "conj") and head.head.i != head.i else None
+    return main
+
+
 def _needed(tok) -> bool:
     """A gerund that is what something needs or wants ("it needs washing")."""
     return tok.dep_ in ("dobj", "xcomp") and tok.head.lemma_.lower() in ("need", "want", "require")
@@ -923,23 +1052,21 @@ def noun_forms(tok, max_words: int = 4, known: Container[str] = ()) -> list[str]
 
 def _part_forms(tok, forms: list[str]) -> list[str]:
     """Forms of a receptacle phrase whose head names a part ("the desk top", "the toilet
-    tank", "the kitchen counter space"): the whole phrase, then its modifiers as the name,
-    then the part word alone."""
+    tank", "the coffee maker mug location"): the whole phrase, then runs of its modifiers
+    as the name (longest first), then the part word alone."""
     head = tok.lemma_.lower()
     if head not in PART_HEADS:
         return forms
-    mods = []
-    for left in reversed(list(tok.lefts)):
-        if left.i != tok.i - 1 - len(mods) or left.dep_ not in MODIFIER_DEPS or not left.is_alpha:
-            break
-        mods.insert(0, left)
+    mods = [t for t in tok.subtree if t.i < tok.i and t.dep_ in ("compound", "nmod") and t.is_alpha]
+    mods = [t for t in mods if t.pos_ in ("NOUN", "PROPN")] or mods
     bare = {head, tok.lower_}
     whole = [f for f in forms if f not in bare]
     inner = []
-    for start in range(len(mods)):
-        words = [t.lower_ for t in mods[start:-1]] + [mods[-1].lemma_.lower()]
-        inner.append(" ".join(words))
-        inner.append(" ".join(t.lower_ for t in mods[start:]))
+    for size in range(len(mods), 0, -1):
+        for start in range(len(mods) - size + 1):
+            run = mods[start : start + size]
+            inner.append(" ".join([*(t.lower_ for t in run[:-1]), run[-1].lemma_.lower()]))
+            inner.append(" ".join(t.lower_ for t in run))
     return list(dict.fromkeys([*whole, *inner, *(f for f in forms if f in bare)]))
 
 
