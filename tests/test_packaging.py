@@ -51,7 +51,7 @@ def test_shipped_directories_are_the_checkout_ones():
 
 def test_recipe_names_resolve_from_any_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert recipe_names() == ["default", "paper", "tiny"]
+    assert recipe_names() == ["default", "million", "paper", "tiny"]
     for name in recipe_names():
         recipe = load_recipe(name)
         assert recipe.name == name

@@ -30,7 +30,7 @@ from emtp_bench.pipeline.recipe import SPLIT_NAMES, load_recipe
     "recipe_path",
     required=True,
     type=click.Path(path_type=Path),
-    help="Recipe file, or a shipped recipe: default, paper, tiny.",
+    help="Recipe file, or a shipped recipe: default, paper, tiny, million.",
 )
 @click.option(
     "--alfred",
