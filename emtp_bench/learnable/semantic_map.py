@@ -26,12 +26,13 @@ plain definition they equal. :meth:`AgentMaps.window_bits` gives a window alread
 from __future__ import annotations
 
 import functools
+import weakref
 from collections.abc import Sequence
 
 import numba
 import numpy as np
 
-from emtp_bench.learnable.sight import pairs, visibility_matrix
+from emtp_bench.learnable.sight import pair_visibility, pairs, visibility_matrix
 from emtp_bench.learnable.vocab import N_TYPES, TYPE_IDS
 from emtp_bench.nav.grid import HEADING_STEPS
 from emtp_bench.scenes.geometry import OBSERVATION_DISTANCE, SightGrid
@@ -48,10 +49,6 @@ NAVIGABLE, EXPLORED, WALL, AGENT = N_TYPES, N_TYPES + 1, N_TYPES + 2, N_TYPES + 
 N_CHANNELS = N_TYPES + 4
 MAP_BITS = N_CHANNELS * AREA
 MAP_BYTES = (MAP_BITS + 7) // 8
-_TAIL_BIT = NAVIGABLE * AREA  # first bit of the four grid channels
-_TAIL_BYTE = _TAIL_BIT // 8
-_TAIL_LEAD = _TAIL_BIT - 8 * _TAIL_BYTE  # bits of the type channels in the first tail byte
-_TAIL_LEN = 8 * (MAP_BYTES - _TAIL_BYTE)
 FORGOTTEN = -(1 << 62)  # ``AgentMaps.known`` of an object not remembered
 
 
@@ -143,12 +140,34 @@ def sight_table(scene: Scene) -> SightTable:
     return table
 
 
-def world_visibility(world: World) -> np.ndarray:
+def world_visibility(world: World, base: World | None = None) -> np.ndarray:
     """``world.visibility`` (what each pose observes at the start), computed by the
     compiled pairs of :mod:`.sight` when the world has not computed it yet (the same
-    matrix as :func:`emtp_bench.scenes.geometry.visibility_matrix`)."""
-    if "visibility" not in world.__dict__:
-        world.__dict__["visibility"] = visibility_matrix(world.scene, OBSERVATION_DISTANCE)
+    matrix as :func:`emtp_bench.scenes.geometry.visibility_matrix`). With ``base``, a
+    world of the same grid and footprint (the scene before masking and scattering), the
+    column of an object standing where one of ``base``'s stands is copied from it: an
+    object's column depends only on its position."""
+    if "visibility" in world.__dict__:
+        return world.visibility
+    scene = world.scene
+    if (
+        base is None
+        or base.grid is not world.grid
+        or not np.array_equal(base.scene.footprint, scene.footprint)
+    ):
+        world.__dict__["visibility"] = visibility_matrix(scene, OBSERVATION_DISTANCE)
+        return world.visibility
+    known = world_visibility(base)
+    where = {(o.x, o.z): n for n, o in enumerate(base.scene.objects)}
+    columns = [where.get((o.x, o.z), -1) for o in scene.objects]
+    out = known[:, np.maximum(np.array(columns, dtype=np.int64), 0)].copy()
+    missing = [k for k, c in enumerate(columns) if c < 0]
+    if missing:
+        targets = np.array([[scene.objects[k].x, scene.objects[k].z] for k in missing])
+        cells = scene.nav_grid.cells
+        mask = pair_visibility(cells, SightGrid(scene.footprint), targets, OBSERVATION_DISTANCE)
+        out[:, missing] = mask.transpose(0, 2, 1).reshape(len(cells) * 4, len(missing))
+    world.__dict__["visibility"] = np.ascontiguousarray(out)
     return world.visibility
 
 
@@ -184,6 +203,33 @@ def anchor_array(state: WorldState, n_objects: int) -> np.ndarray:
     return out
 
 
+class WorldArrays:
+    """Per world, what every episode's maps read: the sight table, each object's flat
+    canvas cell (of its own cell) and type channel, and the visibility matrix."""
+
+    def __init__(self, world: World):
+        table = sight_table(world.scene)
+        self.table = table
+        centres = np.array([[o.x, o.z] for o in world.scene.objects], dtype=np.float64)
+        own = own_cells(centres.reshape(-1, 2))
+        self.object_flat = np.ascontiguousarray(
+            (own[:, 0] - table.origin[0]) * table.width + own[:, 1] - table.origin[1]
+        ).astype(np.int64)
+        self.type_channel = np.array([TYPE_IDS[t] - 1 for t in world.types], dtype=np.int64)
+        self.visibility = world_visibility(world)
+
+
+_ARRAYS: weakref.WeakKeyDictionary[World, WorldArrays] = weakref.WeakKeyDictionary()
+
+
+def world_arrays(world: World) -> WorldArrays:
+    """The :class:`WorldArrays` of ``world``, made once while the world lives."""
+    found = _ARRAYS.get(world)
+    if found is None:
+        found = _ARRAYS[world] = WorldArrays(world)
+    return found
+
+
 class AgentMaps:
     """The semantic-map memory of every agent of one episode (see the module docstring).
 
@@ -192,30 +238,22 @@ class AgentMaps:
 
     def __init__(self, world: World, n_agents: int):
         self.world = world
-        self.table = sight_table(world.scene)
+        arrays = world_arrays(world)
+        self.table = arrays.table
         self.n_objects = len(world.object_ids)
         self.explored = np.zeros((n_agents, self.table.size), dtype=bool)
         self.known = np.full((n_agents, self.n_objects), FORGOTTEN, dtype=np.int64)
-        centres = np.array([[o.x, o.z] for o in world.scene.objects], dtype=np.float64)
-        own = own_cells(centres.reshape(-1, 2))
-        table = self.table
-        self._object_flat = np.ascontiguousarray(
-            (own[:, 0] - table.origin[0]) * table.width + own[:, 1] - table.origin[1]
-        ).astype(np.int64)
-        self._type_channel = np.array([TYPE_IDS[t] - 1 for t in world.types], dtype=np.int64)
-        self._visibility = world_visibility(world)
+        self._object_flat = arrays.object_flat
+        self._type_channel = arrays.type_channel
+        self._visibility = arrays.visibility
         self._anchor_key: tuple | None = None
         self._anchors = np.arange(self.n_objects, dtype=np.int64)
 
     def anchors(self, state: WorldState) -> np.ndarray:
         """:func:`anchor_array` of ``state``, remembered while the objects stay put."""
-        key = (state.parent, state.put_step)
-        if (
-            self._anchor_key is None
-            or key[0] is not self._anchor_key[0]
-            or (key[1] is not self._anchor_key[1])
-        ):
-            self._anchor_key = key
+        key = self._anchor_key
+        if key is None or state.parent is not key[0] or state.put_step is not key[1]:
+            self._anchor_key = (state.parent, state.put_step)
             self._anchors = anchor_array(state, self.n_objects)
         return self._anchors
 
@@ -255,88 +293,109 @@ class AgentMaps:
             self.known,
         )
 
-    def _frame(self, state: WorldState, n: int):
-        """(i, j, heading index, window flat canvas indices, their validity)."""
+    def window_bits(self, state: WorldState, n: int, seen: np.ndarray | None = None) -> np.ndarray:
+        """``np.packbits(self.window(state, n).ravel())`` (``uint8 (MAP_BYTES,)``), set bit
+        by bit by the compiled :func:`_window_kernel` without making the map; ``seen``
+        (uint8 ``(N_TYPES,)``, zeros) gets 1 for the types of the objects remembered."""
         table = self.table
-        i, j, heading_deg = self.world.decode(state.agents[n].pose)
-        heading = heading_deg // 90
-        di, dj = window_offsets(heading)
-        ci = (i - table.origin[0]) + di
-        cj = (j - table.origin[1]) + dj
-        height, width = table.shape
-        valid = (ci >= 0) & (ci < height) & (cj >= 0) & (cj < width)
-        flat = np.where(valid, ci * width + cj, 0)
-        return i, j, heading, flat, valid
-
-    def _objects(self, n: int, i: int, j: int, heading: int) -> tuple[np.ndarray, np.ndarray]:
-        """(channel, row * WINDOW + column) of each remembered object inside the window."""
-        table = self.table
-        known = self.known[n]
-        ks = np.flatnonzero(known != FORGOTTEN)
-        cells = known[ks]
-        width = table.width
-        di = cells // width + table.origin[0] - i
-        dj = cells % width + table.origin[1] - j
-        fi, fj = HEADING_STEPS[heading]
-        ri, rj = HEADING_STEPS[(heading + 1) % 4]
-        rows = RADIUS - (di * fi + dj * fj)
-        cols = RADIUS + di * ri + dj * rj
-        ok = (rows >= 0) & (rows < WINDOW) & (cols >= 0) & (cols < WINDOW)
-        return self._type_channel[ks[ok]], rows[ok] * WINDOW + cols[ok]
-
-    def _teammates(self, state: WorldState, n: int, i: int, j: int, heading: int) -> list[int]:
-        """row * WINDOW + column of each teammate on a cell agent ``n`` sees now."""
-        table = self.table
-        in_view = None
-        out = []
-        for m, other in enumerate(state.agents):
-            if m == n:
-                continue
-            if in_view is None:
-                in_view = table.seen(state.agents[n].pose)
-            oi, oj, _ = self.world.decode(other.pose)
-            flat = table.flat(oi, oj)
-            if np.any(in_view == flat):
-                pos = window_position((i, j), heading, (oi, oj))
-                if pos is not None:
-                    out.append(pos[0] * WINDOW + pos[1])
+        world = self.world
+        i, j, heading_deg = world.decode(state.agents[n].pose)
+        others = [world.decode(a.pose)[:2] for m, a in enumerate(state.agents) if m != n]
+        out = np.zeros(MAP_BYTES, dtype=np.uint8)
+        _window_kernel(
+            i,
+            j,
+            heading_deg // 90,
+            table.origin[0],
+            table.origin[1],
+            table.shape[0],
+            table.shape[1],
+            table.navigable,
+            self.explored[n],
+            self.known[n],
+            self._type_channel,
+            table.seen(state.agents[n].pose),
+            np.array(others, dtype=np.int64).reshape(-1, 2),
+            out,
+            np.zeros(N_TYPES, dtype=np.uint8) if seen is None else seen,
+        )
         return out
-
-    def _grid_channels(self, n: int, flat: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        """bool (3, WINDOW, WINDOW): NAVIGABLE, EXPLORED, WALL."""
-        explored = self.explored[n][flat] & valid
-        navigable = self.table.navigable[flat] & explored
-        return np.stack([navigable, explored, explored & ~navigable])
 
     def window(self, state: WorldState, n: int) -> np.ndarray:
         """The egocentric map of agent ``n`` (``uint8 (N_CHANNELS, WINDOW, WINDOW)``)."""
-        i, j, heading, flat, valid = self._frame(state, n)
-        out = np.zeros((N_CHANNELS, AREA), dtype=np.uint8)
-        out[NAVIGABLE:AGENT] = self._grid_channels(n, flat, valid).reshape(3, AREA)
-        channels, cells = self._objects(n, i, j, heading)
-        out[channels, cells] = 1
-        out[AGENT, RADIUS * WINDOW + RADIUS] = 1
-        out[AGENT, self._teammates(state, n, i, j, heading)] = 1
-        return out.reshape(N_CHANNELS, WINDOW, WINDOW)
+        flat = np.unpackbits(self.window_bits(state, n), count=MAP_BITS)
+        return flat.reshape(N_CHANNELS, WINDOW, WINDOW)
 
-    def window_bits(self, state: WorldState, n: int) -> np.ndarray:
-        """``np.packbits(self.window(state, n).ravel())`` (``uint8 (MAP_BYTES,)``), made
-        without the map: the four grid channels are packed, the objects' bits set."""
-        i, j, heading, flat, valid = self._frame(state, n)
-        tail = np.zeros(_TAIL_LEN, dtype=np.uint8)
-        tail[_TAIL_LEAD : _TAIL_LEAD + 3 * AREA] = self._grid_channels(n, flat, valid).ravel()
-        agents = _TAIL_LEAD + 3 * AREA
-        tail[agents + RADIUS * WINDOW + RADIUS] = 1
-        team = self._teammates(state, n, i, j, heading)
-        if team:
-            tail[agents + np.asarray(team)] = 1
-        out = np.zeros(MAP_BYTES, dtype=np.uint8)
-        out[_TAIL_BYTE:] = np.packbits(tail)
-        channels, cells = self._objects(n, i, j, heading)
-        if channels.size:
-            bit = channels * AREA + cells
-            np.bitwise_or.at(out, bit >> 3, (128 >> (bit & 7)).astype(np.uint8))
-        return out
+
+@numba.njit(cache=True, nogil=True)
+def _set_bit(out, bit):  # pragma: no cover - compiled
+    out[bit >> 3] |= np.uint8(128 >> (bit & 7))
+
+
+@numba.njit(cache=True, nogil=True)
+def _window_kernel(
+    i,
+    j,
+    heading,
+    oi,
+    oj,
+    height,
+    width,
+    navigable,
+    explored,
+    known,
+    type_channel,
+    in_view,
+    others,
+    out,
+    seen,
+):  # pragma: no cover - compiled
+    """The packed window (see :meth:`AgentMaps.window_bits`): grid channels where the agent
+    has explored, remembered objects by type (their types also in ``seen``), itself and
+    the teammates on cells in view."""
+    steps = ((0, 1), (1, 0), (0, -1), (-1, 0))  # HEADING_STEPS
+    fi, fj = steps[heading]
+    ri, rj = steps[(heading + 1) % 4]
+    for r in range(WINDOW):
+        ahead = RADIUS - r
+        for c in range(WINDOW):
+            right = c - RADIUS
+            gi = i + ahead * fi + right * ri - oi
+            gj = j + ahead * fj + right * rj - oj
+            if gi < 0 or gi >= height or gj < 0 or gj >= width:
+                continue
+            f = gi * width + gj
+            if explored[f]:
+                cell = r * WINDOW + c
+                _set_bit(out, EXPLORED * AREA + cell)
+                _set_bit(out, (NAVIGABLE if navigable[f] else WALL) * AREA + cell)
+    for k in range(known.size):
+        flat = known[k]
+        if flat == FORGOTTEN:
+            continue
+        seen[type_channel[k]] = 1
+        di = flat // width + oi - i
+        dj = flat % width + oj - j
+        row = RADIUS - (di * fi + dj * fj)
+        col = RADIUS + di * ri + dj * rj
+        if 0 <= row < WINDOW and 0 <= col < WINDOW:
+            _set_bit(out, type_channel[k] * AREA + row * WINDOW + col)
+    _set_bit(out, AGENT * AREA + RADIUS * WINDOW + RADIUS)
+    for m in range(others.shape[0]):
+        ti, tj = others[m, 0], others[m, 1]
+        flat = (ti - oi) * width + tj - oj
+        seen = False
+        for q in range(in_view.size):
+            if in_view[q] == flat:
+                seen = True
+                break
+        if not seen:
+            continue
+        di, dj = ti - i, tj - j
+        row = RADIUS - (di * fi + dj * fj)
+        col = RADIUS + di * ri + dj * rj
+        if 0 <= row < WINDOW and 0 <= col < WINDOW:
+            _set_bit(out, AGENT * AREA + row * WINDOW + col)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -340,7 +340,7 @@ _WORKER_JOB: _Job | None = None
 def _run(job: _Job, indices: range, reference: bool) -> list[tuple]:
     from reference_agents.learned.replay import SceneCache
 
-    cache = SceneCache()
+    cache = SceneCache(job.data)
     out = []
     for index in indices:
         arrays, steps, success = job.reference(index) if reference else job.fast(index, cache)

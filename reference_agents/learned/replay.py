@@ -21,19 +21,22 @@ every step) with the same sub-goal execution but
 
 from __future__ import annotations
 
+import dataclasses
 from collections import OrderedDict
 
 import numpy as np
 
-from emtp_bench.learnable.env import ABSENT, resolve, typed_mask
-from emtp_bench.learnable.semantic_map import AgentMaps
-from emtp_bench.learnable.spaces import N_TYPES
+from emtp_bench.learnable.env import ABSENT, resolve
+from emtp_bench.learnable.semantic_map import AgentMaps, world_visibility
+from emtp_bench.learnable.spaces import N_SUBGOAL, N_TYPES
 from emtp_bench.learnable.vocab import TYPE_IDS
 from emtp_bench.nav import UNREACHABLE
-from emtp_bench.nav.paths import field_cache
+from emtp_bench.nav.paths import _reverse_bfs, _search_table, field_cache
 from emtp_bench.records.task import TASK_TYPES
 from emtp_bench.scoring.split import SplitData
+from emtp_bench.sim.actions import PICKUP, PROCESSING, PUT
 from emtp_bench.sim.episode import EpisodeSpec
+from emtp_bench.sim.goals import Goal
 from emtp_bench.sim.subgoal import FIRST_INTERACTION, SubgoalParallelEnv
 from emtp_bench.sim.transition import RESULT_CODES
 from emtp_bench.sim.world import World, moved_anchors
@@ -69,88 +72,223 @@ PER_EPISODE = (
 assert set(PER_SAMPLE + PER_EPISODE) == set(FIELDS)
 
 
-class WorldTables:
-    """What every episode of one world shares (see the module docstring)."""
+class GridFields:
+    """Distance fields of one grid (shared by every world of its scene), kept whole and
+    searched by the compiled breadth-first search of :mod:`emtp_bench.nav.paths` (what
+    ``FieldCache`` runs): single-goal fields for the sub-goal planner, and per goal set the
+    path steps as float32 with -1 where unreachable (:func:`_steps`)."""
 
-    def __init__(self, world: World):
-        self.world = world
-        reach: list[list[int]] = [[] for _ in range(world.n_states)]
-        for k, poses in enumerate(world.poses):  # as EmtpParallelEnv builds it
-            for s in poses:
-                reach[s].append(k)
-        self.reach = reach
-        self.fields = field_cache(world.grid)
-        self.type_channel = np.array([TYPE_IDS[t] - 1 for t in world.types], dtype=np.int64)
-        goal_sets, channels = [], []
-        for otype, ks in world.indices_of_type.items():
-            poses = sorted(set().union(*(world.poses[k] for k in ks)))
-            if poses:
-                goal_sets.append(poses)
-                channels.append(TYPE_IDS[otype] - 1)
-        self.channels = np.array(channels, dtype=np.int64)
-        self.distance = _steps(self.fields.fields(goal_sets)) if goal_sets else None
+    def __init__(self, grid):
+        self.grid = grid
+        self.cache = field_cache(grid)
+        self._table = _search_table(grid, None)
+        self.targets: dict[int, np.ndarray] = {}
+        self.steps: dict[tuple[int, ...], np.ndarray] = {}
+        self.target_states: dict[tuple[int, int], int | None] = {}
+
+    def _search(self, goal_sets: list[tuple[int, ...]]) -> np.ndarray:
+        goals = [np.array(g, dtype=np.int64) for g in goal_sets]
+        return _reverse_bfs(self._table, self.grid.n_states, goals)
+
+    def field(self, goal_states) -> np.ndarray:
+        """``FieldCache.field`` (what the planner asks, a single goal state each time)."""
+        if len(goal_states) != 1:
+            return self.cache.field(goal_states)
+        target = int(goal_states[0])
+        found = self.targets.get(target)
+        if found is None:
+            if not 0 <= target < self.grid.n_states:
+                return self.cache.field(goal_states)  # its error
+            found = self.targets[target] = self._search([(target,)])[0]
+            found.setflags(write=False)
+        return found
+
+    def steps_of(self, goal_sets: list[tuple[int, ...]]) -> list[np.ndarray]:
+        """Path steps to each goal set (sorted unique states), missing ones in one search."""
+        missing = [g for g in dict.fromkeys(goal_sets) if g not in self.steps]
+        if missing:
+            for goals, row in zip(missing, _steps(list(self._search(missing))), strict=True):
+                self.steps[goals] = row
+        return [self.steps[g] for g in goal_sets]
 
 
 def _steps(fields: list[np.ndarray]) -> np.ndarray:
     """float32 (len(fields), n_states): path steps, -1 where unreachable."""
-    table = np.stack(fields).astype(np.float32)
-    table[np.stack(fields) >= UNREACHABLE] = -1.0
+    stacked = np.stack(fields)
+    table = stacked.astype(np.float32)
+    table[stacked >= UNREACHABLE] = -1.0
     return table
+
+
+class WorldTables:
+    """What every episode of one world shares (see the module docstring)."""
+
+    def __init__(self, world: World, fields: GridFields):
+        self.world = world
+        self.fields = fields
+        self.type_channel = np.array([TYPE_IDS[t] - 1 for t in world.types], dtype=np.int64)
+        goal_sets, channels = [], []
+        for otype, ks in world.indices_of_type.items():
+            poses = tuple(sorted(set().union(*(world.poses[k] for k in ks))))
+            if poses:
+                goal_sets.append(poses)
+                channels.append(TYPE_IDS[otype] - 1)
+        self.channels = np.array(channels, dtype=np.int64)
+        self.distance = np.stack(fields.steps_of(goal_sets)) if goal_sets else None
+        self._reach: list[list[int]] | None = None
+        self._kinds: dict[tuple[str, str, bool], tuple[int, ...]] = {}
+
+    @property
+    def reach(self) -> list[list[int]]:
+        """Per state, the objects whose poses include it (as EmtpParallelEnv builds it)."""
+        if self._reach is None:
+            reach: list[list[int]] = [[] for _ in range(self.world.n_states)]
+            for k, poses in enumerate(self.world.poses):
+                for s in poses:
+                    reach[s].append(k)
+            self._reach = reach
+        return self._reach
+
+    def kinds(self, receptacle: int, held: int) -> tuple[int, ...]:
+        """Interaction kinds (1 PutObject, 2-4 Heat/Cool/Clean) object ``receptacle`` takes
+        for the held object ``held`` (``EmtpParallelEnv._mask``'s rules)."""
+        world = self.world
+        key = (world.types[receptacle], world.types[held], world.receptacle[receptacle])
+        found = self._kinds.get(key)
+        if found is None:
+            rtype, htype, is_receptacle = key
+            out = []
+            if is_receptacle and world.rules.accepts(rtype, htype):
+                out.append(PUT - PICKUP)
+            for code, name in PROCESSING.items():
+                if world.rules.performs(name, rtype, htype):
+                    out.append(code - PICKUP)
+            found = self._kinds[key] = tuple(out)
+        return found
+
+
+class _MemoGoal:
+    """A goal whose ``holds`` is remembered while the object facts it reads (parents,
+    put steps, process flags) stay the same objects."""
+
+    def __init__(self, goal: Goal):
+        self.goal = goal
+        self._facts: tuple | None = None
+        self._holds = False
+
+    def holds(self, world, state) -> bool:
+        facts = (state.parent, state.put_step, state.flag_step, state.flag_source)
+        last = self._facts
+        if last is None or any(a is not b for a, b in zip(facts, last, strict=True)):
+            self._facts = facts
+            self._holds = self.goal.holds(world, state)
+        return self._holds
 
 
 class _ReplayEnv(SubgoalParallelEnv):
     """:class:`SubgoalParallelEnv` of one episode over shared :class:`WorldTables`, without
-    observations (``_observe`` returns None) and without communication."""
+    observations (``_observe`` returns None) and without communication; sub-goal targets
+    and their fields are looked up per grid."""
 
     def __init__(self, episode: EpisodeSpec, tables: WorldTables):  # no super().__init__
         self.render_mode = None
+        if episode.goal is not None:
+            episode = dataclasses.replace(episode, goal=_MemoGoal(episode.goal))
         self.episode = episode
         self.communication = False
         self.world = tables.world
+        self.tables = tables
         self.n_objects = len(self.world.object_ids)
         self.n_actions = FIRST_INTERACTION + 5 * self.n_objects
         self.possible_agents = [f"agent_{i}" for i in range(episode.n_agents)]
         self.agents = []
-        self._reach = tables.reach
         self._fields = tables.fields
         self.low_level_actions = []
         self.low_step_hook = None
         self.world_state = self.world.initial_state(episode.starts)
 
+    @property
+    def _reach(self) -> list[list[int]]:
+        return self.tables.reach
+
     def _observe(self, agent: int):
         return None
+
+    def _target_state(self, agent: int, index: int) -> int | None:
+        """``SubgoalParallelEnv._target_state``, remembered per (pose, move) of the grid."""
+        pose = self.world_state.agents[agent].pose
+        memo = self.tables.fields.target_states
+        key = (pose, index)
+        found = memo.get(key, _UNSEEN)
+        if found is _UNSEEN:
+            found = memo[key] = super()._target_state(agent, index)
+        return found
+
+    def mask_bits(self, agent: int) -> np.ndarray:
+        """``np.packbits`` of the learnable sub-goal mask of ``agent``
+        (:func:`emtp_bench.learnable.env.typed_mask`), bit by bit."""
+        out = _MASK_START.copy()
+        state = self.world_state
+        a = state.agents[agent]
+        world = self.world
+        tables = self.tables
+        channel = tables.type_channel
+        reach = tables.reach[a.pose]
+        moved = moved_anchors(state)
+        if moved:  # as EmtpParallelEnv._in_reach
+            poses = world.poses
+            reach = [k for k in reach if k not in moved]
+            reach.extend(k for k, r in moved.items() if r is not None and a.pose in poses[r])
+        for k in reach:
+            if a.held < 0:
+                if world.pickupable[k] and state.held_by[k] < 0:
+                    bit = FIRST_INTERACTION + channel[k]
+                    out[bit >> 3] |= 128 >> (bit & 7)
+                continue
+            if k == a.held or state.held_by[k] >= 0:
+                continue
+            for kind in self.tables.kinds(k, a.held):
+                bit = FIRST_INTERACTION + kind * N_TYPES + channel[k]
+                out[bit >> 3] |= 128 >> (bit & 7)
+        return out
+
+
+_MASK_START = np.packbits(np.arange(N_SUBGOAL) < FIRST_INTERACTION)
+_UNSEEN = object()
 
 
 class _Distances:
     """Per sample, the path steps from an agent's pose to each object type (the
     reference's ``_distances``): the world's table, with the rows of types whose instances
-    have moved searched again (memoised on where they rest)."""
+    have moved searched again (one search for all of them)."""
 
     def __init__(self, tables: WorldTables):
         self.tables = tables
-        self.memo: dict = {}
         self._key = None
         self._moved: list[tuple[int, np.ndarray | None]] = []
 
     def _refresh(self, state) -> None:
-        key = (state.parent, state.put_step)
-        if self._key is not None and key[0] is self._key[0] and key[1] is self._key[1]:
+        key = self._key
+        if key is not None and state.parent is key[0] and state.put_step is key[1]:
             return
-        self._key = key
+        self._key = (state.parent, state.put_step)
         world = self.tables.world
         moved = moved_anchors(state)
         self._moved = []
         if not moved:
             return
-        for otype, ks in world.indices_of_type.items():
-            if not any(k in moved for k in ks):
-                continue
-            memo_key = (otype, tuple((k, moved[k]) for k in ks if k in moved))
-            if memo_key not in self.memo:
-                poses = sorted(set().union(*(world.poses_now(state, k) for k in ks)))
-                field = self.tables.fields.field(poses) if poses else None
-                self.memo[memo_key] = None if field is None else _steps([field])[0]
-            self._moved.append((TYPE_IDS[otype] - 1, self.memo[memo_key]))
+        channels, goal_sets = [], []
+        by_type = world.indices_of_type
+        for otype in dict.fromkeys(world.types[k] for k in moved):
+            ks = by_type[otype]
+            poses = tuple(sorted(set().union(*(world.poses_now(state, k) for k in ks))))
+            channels.append(TYPE_IDS[otype] - 1)
+            goal_sets.append(poses)
+        rows = self.tables.fields.steps_of([g for g in goal_sets if g])
+        found = iter(rows)
+        self._moved = [
+            (c, next(found) if g else None) for c, g in zip(channels, goal_sets, strict=True)
+        ]
 
     def at(self, state, pose: int) -> np.ndarray:
         self._refresh(state)
@@ -187,18 +325,29 @@ class EpisodeRows:
 
 class SceneCache:
     """:class:`WorldTables` of the worlds in use (the last ``size``; episodes of a split
-    come scene by scene)."""
+    come scene by scene) and the :class:`GridFields` of their grids."""
 
-    def __init__(self, size: int = 8):
+    def __init__(self, data: SplitData, size: int = 8):
+        self.data = data
         self.size = size
         self._tables: OrderedDict[int, WorldTables] = OrderedDict()
+        self._fields: OrderedDict[int, GridFields] = OrderedDict()
+
+    def _grid_fields(self, grid) -> GridFields:
+        found = self._fields.get(id(grid))
+        if found is None or found.grid is not grid:
+            found = self._fields[id(grid)] = GridFields(grid)
+            while len(self._fields) > 2:
+                self._fields.popitem(last=False)
+        return found
 
     def tables(self, world: World) -> WorldTables:
         found = self._tables.get(id(world))
         if found is not None and found.world is world:
             self._tables.move_to_end(id(world))
             return found
-        made = self._tables[id(world)] = WorldTables(world)
+        world_visibility(world, self.data.world(world.scene.scene_id))
+        made = self._tables[id(world)] = WorldTables(world, self._grid_fields(world.grid))
         while len(self._tables) > self.size:
             self._tables.popitem(last=False)
         return made
@@ -249,9 +398,8 @@ def export_episode_fast(
             move, dx, dy, rot, stop = subgoal_index((i, j, heading // 90), sub, world.types)
             result = results[a]
             seen = np.zeros(N_TYPES, dtype=np.uint8)
-            seen[channel[maps.known_objects(a)]] = 1
-            add["map_bits"](maps.window_bits(state, a))
-            add["mask_bits"](np.packbits(typed_mask(env, channel, "subgoal", a)))
+            add["map_bits"](maps.window_bits(state, a, seen))
+            add["mask_bits"](env.mask_bits(a))
             add["held"](0 if agent.held < 0 else int(channel[agent.held]) + 1)
             add["last_result"](0 if result is None else RESULT_CODES.index(result) + 1)
             add["subtask"](upcoming[w][a])
