@@ -87,7 +87,7 @@ def test_the_labelled_set_covers_every_construction():
         "noun_verb",
         "places",
     }
-    assert len(ROWS) == 81
+    assert len(ROWS) == 85
     assert set(KNOWN_MISREADS) <= {row[1] for row in ROWS}
 
 
@@ -184,6 +184,19 @@ def test_a_process_word_inside_the_object_phrase_is_a_state(parser):
     assert reading(parser, "Put the wash cloth on the counter.")[0] == ("put",)
 
 
+def test_parts_and_neighbours_are_no_names_in_a_scene(parser):
+    # "rack" was mined for the Fridge's racks: in a room with a shelf it is the shelf
+    scene = {"Bowl", "Shelf", "Fridge"}
+    assert parser.parse("Put the bowl on the rack.", scene_types=scene).destination == "Shelf"
+
+
+def test_a_put_verb_finds_its_place_in_the_words_when_the_parse_loses_it(parser):
+    parsed = parser.parse("put washed mug inside coffee maker")
+    assert (parsed.canonical_actions(), parsed.destination) == (("clean", "put"), "CoffeeMachine")
+    # a carrying verb does not: "take the apple from the fridge to eat" puts nothing
+    assert parser.parse("Take the apple from the fridge to eat it.").actions == ()
+
+
 def test_extra_carry_verbs_need_an_object(parser):
     assert reading(parser, "Stand the pillow on the chair.")[0] == ("put",)
     assert parser.parse("Stand at the counter.").actions == ()
@@ -193,10 +206,10 @@ def test_the_parser_word_lists_have_sources():
     from emtp_bench.kb.vocab import RECEPTACLES
     from emtp_bench.tasks.language import parser_words as words
 
-    for table in (words.EXTRA_NAMES, words.EXTRA_STATES):
+    for table in (words.EXTRA_NAMES, words.EXTRA_STATES, words.EXTRA_VERBS):
         for phrase, (value, source) in table.items():
             assert source.split(":")[0] in ("alfred", "wordnet"), phrase
-            assert value in RECEPTACLES or value in ("heat", "cool", "clean"), phrase
+            assert value in RECEPTACLES or value in ("heat", "cool", "clean", "throw"), phrase
     for verb, source in words.EXTRA_CARRY_VERBS.items():
         assert source.split(":")[0] in ("alfred", "wordnet"), verb
     lexicon = language_lexicon(KnowledgeBase.bundled())

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.kb.vocab import OBJECT_TYPES, PICKUPABLE, RECEPTACLES
 from emtp_bench.scenes.fixtures import fixture_of
-from emtp_bench.tasks.language.parser_words import EXTRA_NAMES, EXTRA_STATES
+from emtp_bench.tasks.language.parser_words import EXTRA_NAMES, EXTRA_STATES, EXTRA_VERBS
 from emtp_bench.tasks.language.vocab import (
     ACTION_VERBS,
     ALTERNATE_NAMES,
@@ -30,6 +30,7 @@ from emtp_bench.tasks.language.vocab import (
     ATTESTED_NAMES,
     CLASS_WORDS,
     NOT_A_NAME,
+    NOT_NAMES_OF,
     PIECE_WORDS,
     PLACE_VERBS,
     PUT_AWAY_VERBS,
@@ -99,7 +100,7 @@ class LanguageLexicon:
         for action, phrases in ACTION_VERBS.items():
             for phrase in phrases:
                 self.verb_actions.setdefault(phrase, action)
-        for phrase, (action, _source) in VERB_SYNONYMS.items():
+        for phrase, (action, _source) in (*VERB_SYNONYMS.items(), *EXTRA_VERBS.items()):
             self.verb_actions.setdefault(phrase, action)
         self.verb_heads = frozenset(p.split()[0] for p in self.verb_actions)
         self.state_actions: dict[str, str] = dict(STATE_ADJECTIVES)
@@ -118,6 +119,8 @@ class LanguageLexicon:
         }
         self._index: dict[str, dict[str, int]] = {}
         for (kind, key, phrase), (_share_key, share_phrase) in self._lex_shares.items():
+            if (phrase, key) in NOT_NAMES_OF:  # a part, a neighbour, a look-alike's name
+                continue
             if kind == "object" and share_phrase >= INDEX_MIN_SHARE and key in OBJECT_TYPES:
                 self._index.setdefault(phrase, {})[key] = self._lex_counts[(kind, key, phrase)]
         self._names: dict[str, set[str]] = {}
@@ -135,6 +138,7 @@ class LanguageLexicon:
         for (kind, key, phrase), (_share_key, share_phrase) in self._lex_shares.items():
             count = self._lex_counts[(kind, key, phrase)]
             usable = share_phrase >= GROUNDED_MIN_SHARE and count >= GROUNDED_MIN_COUNT
+            usable = usable and (phrase, key) not in NOT_NAMES_OF
             if kind == "object" and key in OBJECT_TYPES and usable:
                 self._grounded.setdefault(phrase, {})[key] = count
         for word, types in CLASS_WORDS.items():

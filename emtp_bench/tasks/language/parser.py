@@ -69,6 +69,10 @@ from emtp_bench.tasks.spec import TIDY_OBJECTS
 #: nouns whose "of" complement is the place ("the top of the desk", "the base of the
 #: coffee maker", "the door of the fridge")
 OF_PARTS = SPATIAL_WORDS | PART_HEADS
+#: words under which a destination preposition names no place of the put ("from")
+NON_PLACE_HEADS = frozenset(("from", "off", "out"))
+#: put verbs the small model tags as nouns in a list of steps ("..., place/NOUN on the desk")
+BARE_PUT_VERBS = frozenset(("place", "put"))
 #: verbs that mean put with a destination; the documented extra ones need a direct object
 CARRIERS = CARRY_VERBS | frozenset(EXTRA_CARRY_VERBS)
 #: "in one of the drawers", "on the second from the bottom shelf": the "of"/"from"
@@ -398,6 +402,8 @@ class InstructionParser:
                 and (root.i not in verb_ids or self._verb_action(root) is None)
             ):  # a misparse hung the phrases on another head
                 place = self._destination_mention(root, relative=action in PLACE)
+            if place is None and action in PLACE and self._plain_put(verb):
+                place = self._place_after(verb)  # "put washed mug inside/amod coffee maker"
             if place is None and action == "put" and _says_back(verb):
                 place = self._source_mention(doc)  # "take it from the cabinet, put it back"
             receptacle = place.type if place is not None else None
@@ -506,11 +512,16 @@ class InstructionParser:
         chill/NOUN, put it in the coffee maker"): after a comma or "and", no determiner."""
         if tok.pos_ not in ("NOUN", "PROPN") or tok.i == 0:
             return False
-        if self.lexicon.verb_action(tok.lower_) not in PROCESS:
+        action = self.lexicon.verb_action(tok.lower_)
+        put = action == "put" and tok.lower_ in BARE_PUT_VERBS
+        if action not in PROCESS and not put:
             return False
         after_joiner = tok.doc[tok.i - 1].lower_ in (",", "and", "then", ";")
         bare = not any(c.dep_ in ("det", "amod", "compound", "poss") for c in tok.children)
-        return after_joiner and bare and tok.dep_ in ("conj", "prep", "appos", "dep", "npadvmod")
+        deps = ("conj", "prep", "appos", "dep", "npadvmod")
+        if put:  # "pick up the cards and place/NOUN on the couch", ", place/ROOT onto desk"
+            deps = (*deps, "ROOT")
+        return after_joiner and bare and tok.dep_ in deps
 
     def verb_phrase_candidates(self, tok) -> list[str]:
         """Phrases to look up for a verb token, longest first ("throw away", "throw")."""
@@ -591,6 +602,8 @@ class InstructionParser:
             stack.extend((c, False) for c in adverb.children if c.dep_ == "prep")  # "back in"
         for obj in (c for c in verb.children if c.dep_ == "dobj"):
             stack.extend((c, False) for c in obj.children if c.dep_ == "prep")
+            # "place a cup inside/advmod of the microwave"
+            stack.extend((c, False) for c in obj.children if c.dep_ == "advmod" and _is_dest(c))
             before = _word_before(obj)
             if (
                 before is not None
@@ -649,6 +662,35 @@ class InstructionParser:
                 surface = RELATIVE_SURFACES.get(place.type) if place is not None else None
                 if surface is not None and (self._scene is None or surface in self._scene):
                     return replace(place, type=surface)
+        return None
+
+    def _plain_put(self, verb) -> bool:
+        """A put or throw verb that names its action without a destination (not a carrying
+        verb such as "take", whose place may be where the thing is)."""
+        lemma = self.verb_phrase_candidates(verb)[-1]
+        return lemma not in CARRIERS and self.lexicon.verb_action(lemma) in PLACE
+
+    def _place_after(self, verb) -> Mention | None:
+        """The receptacle named right after the last destination preposition of the verb's
+        sentence that follows it, read from the words when the parse hangs it elsewhere."""
+        sent = verb.sent
+        for tok in reversed(list(verb.doc[verb.i + 1 : sent.end])):
+            if tok.lower_ not in DESTINATION_PREPS or tok.lower_ in WEAK_DESTINATIONS:
+                continue
+            if tok.head.lower_ in NON_PLACE_HEADS | RELATIVE_WORDS:  # "next to the sink"
+                continue
+            j = tok.i + 1
+            while j < sent.end and verb.doc[j].dep_ in ("det", "amod", "poss", "nummod"):
+                j += 1
+            while j + 1 < sent.end and verb.doc[j + 1].pos_ in ("NOUN", "PROPN"):
+                j += 1
+            if j >= sent.end or verb.doc[j].pos_ not in ("NOUN", "PROPN"):
+                continue
+            if _beside(tok, verb.doc[j]):  # "to the left of the stove"
+                continue
+            place = self._resolve_mention(verb.doc[j], "receptacle")
+            if place is not None:
+                return place
         return None
 
     def _sibling_places(self, verb) -> list[tuple[str, str]]:
@@ -1147,7 +1189,10 @@ def _singular(form: str) -> str:
     return form[:-2] if form.endswith(("xes", "ches", "shes")) else form[:-1]
 
 
-RELATIVE_PLACES = frozenset((("to", "left"), ("to", "right"), ("in", "front"), ("at", "front")))
+RELATIVE_PLACES = frozenset(
+    [(prep, side) for prep in ("to", "at") for side in ("left", "right", "front")]
+    + [("in", "front")]
+)
 
 
 def _beside(prep, noun) -> bool:

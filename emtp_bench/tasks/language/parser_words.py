@@ -20,6 +20,11 @@ EXTRA_NAMES: dict[str, tuple[str, str]] = {
     "stove top": ("StoveBurner", "alfred: 21 train descriptions, 18 in StoveBurner trajectories"),
 }
 
+#: Verb phrases beyond vocab's: phrase -> (action, source).
+EXTRA_VERBS: dict[str, tuple[str, str]] = {
+    "recycle": ("throw", "alfred: 15 train descriptions, 14 in GarbageCan trajectories"),
+}
+
 #: Verbs that mean put with a destination (as vocab.CARRY_VERBS): lemma -> source.
 EXTRA_CARRY_VERBS: dict[str, str] = {
     "stand": "wordnet: stand.v.02 'put into an upright position'",
