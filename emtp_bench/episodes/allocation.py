@@ -16,10 +16,17 @@ its lower bound ``(max_a lb(a, S_a), sum_a lb(a, S_a))``; a popped bound is repl
 exact key, a popped exact key is yielded. For ``m`` chains and ``n`` agents that is at most
 ``n ** m`` partitions (243 for 5 x 3) and ``sum_k m! / (m - k)!`` chain orders (325 for
 5), whose fields are memoised per task.
+
+Each agent's least bound of every chain subset comes from the chain orders' gap sums,
+memoised per task (:meth:`Routes.orders`, :meth:`Routes.floors`), and the partitions of
+``m`` chains over ``n`` agents are enumerated once per ``(n, m)``. :func:`allocations_reference`
+is the plain definition (every order's :meth:`Routes.bound` per agent and subset), kept
+for the tests that compare the two.
 """
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 from collections.abc import Iterator, Sequence
@@ -30,7 +37,7 @@ from emtp_bench.nav.paths import UNREACHABLE
 Allocation = tuple[tuple[int, ...], ...]
 
 
-class _AgentCosts:
+class _AgentCostsReference:
     """Best order and cost per (agent, chain subset), with lower bounds, memoised."""
 
     def __init__(self, routes: Routes, starts: Sequence[int]):
@@ -68,16 +75,106 @@ class _AgentCosts:
         return self._best[key]
 
 
-def allocations(routes: Routes, starts: Sequence[int]) -> Iterator[tuple[int, int, Allocation]]:
-    """Every feasible allocation as ``(makespan, total, allocation)``, in increasing order."""
+def allocations_reference(
+    routes: Routes, starts: Sequence[int]
+) -> Iterator[tuple[int, int, Allocation]]:
+    """:func:`allocations` by its definition (the reference the tests compare it with)."""
     n, m = len(starts), len(routes.chains)
-    costs = _AgentCosts(routes, starts)
+    costs = _AgentCostsReference(routes, starts)
     heap: list[tuple] = []
     for mapping in itertools.product(range(n), repeat=m):
         subsets = tuple(tuple(c for c in range(m) if mapping[c] == a) for a in range(n))
         bounds = [costs.bound(a, s) for a, s in enumerate(subsets)]
         if max(bounds) < UNREACHABLE:
             heap.append((max(bounds), sum(bounds), 0, subsets))
+    heapq.heapify(heap)
+    while heap:
+        makespan, total, exact, item = heapq.heappop(heap)
+        if exact:
+            yield makespan, total, item
+            continue
+        best = [costs.best(a, s) for a, s in enumerate(item)]
+        if all(c < UNREACHABLE for c, _o in best):
+            cs = [c for c, _o in best]
+            heapq.heappush(heap, (max(cs), sum(cs), 1, tuple(o for _c, o in best)))
+
+
+@functools.lru_cache(maxsize=64)
+def _partitions(n: int, m: int) -> tuple[tuple[tuple[int, ...], tuple[tuple[int, ...], ...]], ...]:
+    """``(masks, subsets)`` of every map of ``m`` chains to ``n`` agents, in
+    ``itertools.product`` order: agent ``a`` gets the chains of bit mask ``masks[a]``,
+    ``subsets[a]`` in increasing order."""
+    out = []
+    for mapping in itertools.product(range(n), repeat=m):
+        masks = [0] * n
+        for c, a in enumerate(mapping):
+            masks[a] |= 1 << c
+        out.append((tuple(masks), tuple(_subset(mask) for mask in masks)))
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=1024)
+def _subset(mask: int) -> tuple[int, ...]:
+    return tuple(c for c in range(mask.bit_length()) if mask >> c & 1)
+
+
+class _AgentCosts:
+    """:class:`_AgentCostsReference` from the task's memoised chain orders: an order's
+    bound from agent ``a``'s start is its first chain's single cost plus its gap sum."""
+
+    def __init__(self, routes: Routes, starts: Sequence[int]):
+        self.routes = routes
+        self.starts = tuple(starts)
+        m = len(routes.chains)
+        #: singles[a][c]: actions for agent a to do chain c alone
+        self.singles = [[int(routes.single(c)[s]) for c in range(m)] for s in self.starts]
+        self._best: dict[tuple[int, tuple[int, ...]], tuple[int, tuple[int, ...]]] = {}
+
+    def bounds(self, agent: int) -> list[int]:
+        """The least bound of every chain subset, indexed by bit mask (0 for the empty one)."""
+        single = self.singles[agent]
+        out = [0] * (1 << len(single))
+        for mask in range(1, len(out)):
+            subset = _subset(mask)
+            floors = self.routes.floors(subset)
+            least = min(single[c] + f for c, f in zip(subset, floors, strict=True))
+            out[mask] = min(least, UNREACHABLE)
+        return out
+
+    def best(self, agent: int, subset: tuple[int, ...]) -> tuple[int, tuple[int, ...]]:
+        """(fewest actions, first order reaching it); cost UNREACHABLE if none can."""
+        if not subset:
+            return 0, ()
+        key = (agent, subset)
+        found = self._best.get(key)
+        if found is None:
+            single = self.singles[agent]
+            ranked = sorted(
+                (min(single[o[0]] + gaps, UNREACHABLE), o) for gaps, o in self.routes.orders(subset)
+            )
+            start = self.starts[agent]
+            found = (UNREACHABLE, subset)
+            for lower, order in ranked:
+                if (lower, order) > found:
+                    break
+                cost = self.routes.cost(order, start)
+                if (cost, order) < found:
+                    found = (cost, order)
+            self._best[key] = found
+        return found
+
+
+def allocations(routes: Routes, starts: Sequence[int]) -> Iterator[tuple[int, int, Allocation]]:
+    """Every feasible allocation as ``(makespan, total, allocation)``, in increasing order."""
+    n, m = len(starts), len(routes.chains)
+    costs = _AgentCosts(routes, starts)
+    lower = [costs.bounds(a) for a in range(n)]
+    heap: list[tuple] = []
+    for masks, subsets in _partitions(n, m):
+        bounds = [lower[a][mask] for a, mask in enumerate(masks)]
+        top = max(bounds)
+        if top < UNREACHABLE:
+            heap.append((top, sum(bounds), 0, subsets))
     heapq.heapify(heap)
     while heap:
         makespan, total, exact, item = heapq.heappop(heap)

@@ -19,6 +19,7 @@ computes ``len(stages of c1) + [1 park]`` new fields.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -84,6 +85,8 @@ class Routes:
         self._parks: dict[int, Stage] = {}
         self._parked: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, np.ndarray]] = {}
         self._gaps: dict[tuple[int, int], int] = {}
+        self._orders: dict[tuple[int, ...], tuple[tuple[int, tuple[int, ...]], ...]] = {}
+        self._floors: dict[tuple[int, ...], tuple[int, ...]] = {}
 
     def holds_after(self, c: int) -> bool:
         """Whether chain ``c`` ends with its object still in the hand."""
@@ -157,3 +160,29 @@ class Routes:
                 break
             total += self.gap(c, d)
         return min(total, UNREACHABLE)
+
+    def orders(self, subset: tuple[int, ...]) -> tuple[tuple[int, tuple[int, ...]], ...]:
+        """``(gaps, order)`` for every order of ``subset`` (distinct chain indices), with
+        ``gaps`` the sum of :meth:`gap` between its consecutive chains: :meth:`bound` from
+        state ``x`` is ``min(single(order[0])[x] + gaps, UNREACHABLE)``. Memoised."""
+        found = self._orders.get(subset)
+        if found is None:
+            found = tuple(
+                (sum(self.gap(c, d) for c, d in zip(o, o[1:], strict=False)), o)
+                for o in itertools.permutations(subset)
+            )
+            self._orders[subset] = found
+        return found
+
+    def floors(self, subset: tuple[int, ...]) -> tuple[int, ...]:
+        """Per chain of ``subset`` (in its order), the fewest :meth:`orders` gaps of an
+        order starting with it, so the least bound of ``subset`` from ``x`` is
+        ``min(min_i single(subset[i])[x] + floors[i], UNREACHABLE)``. Memoised."""
+        found = self._floors.get(subset)
+        if found is None:
+            best = dict.fromkeys(subset, None)
+            for gaps, order in self.orders(subset):
+                if best[order[0]] is None or gaps < best[order[0]]:
+                    best[order[0]] = gaps
+            found = self._floors[subset] = tuple(best[c] for c in subset)
+        return found

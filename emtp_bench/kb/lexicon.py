@@ -224,7 +224,7 @@ def _parse_chunk(
     """Parse each distinct text once and extract its uses for every context it has."""
     from emtp_bench.nlp import load_english
 
-    nlp = load_english()
+    nlp = load_english().nlp  # every text is distinct here: no doc cache
     found: list[tuple[str, str, str]] = []
     docs = nlp.pipe([g[0] for g in groups], batch_size=256)
     for doc, (_text, contexts) in zip(docs, groups, strict=True):
