@@ -1,13 +1,16 @@
 """Speed of the learning pipeline: export, training and the learned agent.
 
 Usage: python benchmarks/learn.py --build out/default --work DIR [--limit K] [--epochs N]
-       [--episodes M]
+       [--episodes M] [--workers W] [--export-only] [--reference]
 
 Exports the sub-goal samples of the build's train split (the first K episodes, all by
-default) and of valid_unseen, trains the learned planner on the Easy train samples for N
-epochs (default 2, after one pre-training epoch), and runs it on the first M episodes of
-test_unseen (default 50). Prints for each stage the wall time, this process's CPU time,
-the rate (samples/s or episodes/s by wall and by CPU time) and the peak memory so far.
+default) and of valid_unseen (with W worker processes, default 1; ``--reference`` times the
+reference path of ``export_episode`` instead of the fast one), trains the learned planner
+on the Easy train samples for N epochs (default 2, after one pre-training epoch), and runs
+it on the first M episodes of test_unseen (default 50). Prints for each stage the wall
+time, the CPU time of this process and of its finished workers, the rate (samples/s or
+episodes/s by wall and by CPU time) and the peak resident memory so far of this process
+and of its largest worker (``ru_maxrss``).
 With ``--per-stratum K`` it then draws K episodes of test_unseen per (setting, task type)
 (``make_rng(0, "learn", "subsample")``), runs the learned agent and ``--compare`` (a
 reference agent, default dtd-dta) on them, scores both and prints SR and SPL with 95%
@@ -33,8 +36,14 @@ from reference_agents.learned.run import run_learned
 from reference_agents.learned.train import train
 
 
-def _peak_mib() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+def _peak_mib(who: int = resource.RUSAGE_SELF) -> float:
+    return resource.getrusage(who).ru_maxrss / 1024
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its finished child processes."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
 
 
 class Stage:
@@ -43,19 +52,20 @@ class Stage:
 
     def __enter__(self):
         self.wall = time.perf_counter()
-        self.cpu = time.process_time()
+        self.cpu = _cpu_seconds()
         return self
 
     def __exit__(self, *exc):
         self.wall = time.perf_counter() - self.wall
-        self.cpu = time.process_time() - self.cpu
+        self.cpu = _cpu_seconds() - self.cpu
         return False
 
     def line(self, count: int, unit: str) -> str:
+        workers = _peak_mib(resource.RUSAGE_CHILDREN)
         return (
             f"{self.name:<22} {count:>8} {unit:<9} wall {self.wall:8.1f} s "
             f"({count / self.wall:9.1f}/s)  cpu {self.cpu:8.1f} s ({count / self.cpu:9.1f}/s)  "
-            f"peak {_peak_mib():7.0f} MiB"
+            f"peak {_peak_mib():7.0f} MiB" + (f" (workers {workers:.0f} MiB)" if workers else "")
         )
 
 
@@ -69,19 +79,22 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=50, help="test_unseen episodes to run")
     p.add_argument("--per-stratum", type=int, default=0, help="subsample size per stratum")
     p.add_argument("--compare", default="dtd-dta", help="reference agent on the subsample")
+    p.add_argument("--workers", type=int, default=1, help="export worker processes")
+    p.add_argument("--export-only", action="store_true", help="stop after the export")
+    p.add_argument("--reference", action="store_true", help="time the reference export")
     args = p.parse_args()
     work = args.work
     if not args.skip_training:
+        options = {"limit": args.limit, "progress": False, "workers": args.workers}
+        options["reference"] = args.reference
         with Stage("export train") as stage:
-            summary = export_split(
-                args.build / "train", work / "train", limit=args.limit, progress=False
-            )
+            summary = export_split(args.build / "train", work / "train", **options)
         print(stage.line(summary.samples, "samples"), f"({summary.episodes} episodes)")
         with Stage("export valid_unseen") as stage:
-            valid = export_split(
-                args.build / "valid_unseen", work / "valid", limit=args.limit, progress=False
-            )
+            valid = export_split(args.build / "valid_unseen", work / "valid", **options)
         print(stage.line(valid.samples, "samples"))
+        if args.export_only:
+            return
         with Stage("train") as stage:
             record = train(
                 work / "train",

@@ -269,15 +269,9 @@ class AgentMaps:
         """:meth:`update` with each state in turn (one compiled call)."""
         if not states:
             return
-        n_agents = len(states[0].agents)
-        poses = np.empty((len(states), n_agents), dtype=np.int64)
-        stopped = np.empty((len(states), n_agents), dtype=np.bool_)
-        anchors = np.empty((len(states), self.n_objects), dtype=np.int64)
-        for t, state in enumerate(states):
-            for n, a in enumerate(state.agents):
-                poses[t, n] = a.pose
-                stopped[t, n] = a.stopped
-            anchors[t] = self.anchors(state)
+        poses = np.array([[a.pose for a in state.agents] for state in states], dtype=np.int64)
+        stopped = np.array([[a.stopped for a in state.agents] for state in states], dtype=bool)
+        anchors = np.stack([self.anchors(state) for state in states])
         table = self.table
         _merge_kernel(
             poses,

@@ -318,7 +318,7 @@ class _Job:
             self.instructions[info.task_id].vector(),
         )
 
-    def runs(self, most: int = 64) -> list[range]:
+    def runs(self, most: int = 256) -> list[range]:
         """Consecutive episode indices, one scene each and at most ``most`` long."""
         out: list[range] = []
         lo = 0
@@ -362,6 +362,8 @@ def _results(job: _Job, reference: bool, workers: int):
         return
     from emtp_bench.processes import worker_pool
 
+    first = job.data.episodes[job.ids[0]]
+    job.data.world(first.scene_id)  # reads every scene once, before the workers fork
     _WORKER_JOB = job  # inherited by the forked workers
     try:
         with worker_pool(min(workers, len(runs))) as pool:

@@ -22,7 +22,9 @@ every step) with the same sub-goal execution but
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from collections import OrderedDict
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -127,6 +129,7 @@ class WorldTables:
         self.world = world
         self.fields = fields
         self.type_channel = np.array([TYPE_IDS[t] - 1 for t in world.types], dtype=np.int64)
+        self.channel_list: list[int] = self.type_channel.tolist()
         goal_sets, channels = [], []
         for otype, ks in world.indices_of_type.items():
             poses = tuple(sorted(set().union(*(world.poses[k] for k in ks))))
@@ -140,13 +143,16 @@ class WorldTables:
 
     @property
     def reach(self) -> list[list[int]]:
-        """Per state, the objects whose poses include it (as EmtpParallelEnv builds it)."""
+        """Per state, the objects whose poses include it in ascending order (the lists
+        EmtpParallelEnv builds)."""
         if self._reach is None:
-            reach: list[list[int]] = [[] for _ in range(self.world.n_states)]
-            for k, poses in enumerate(self.world.poses):
-                for s in poses:
-                    reach[s].append(k)
-            self._reach = reach
+            poses = self.world.poses
+            states = np.fromiter(itertools.chain.from_iterable(poses), dtype=np.int64)
+            objects = np.repeat(np.arange(len(poses)), [len(p) for p in poses])
+            order = np.argsort(states, kind="stable")
+            ks = objects[order].tolist()
+            bounds = np.searchsorted(states[order], np.arange(self.world.n_states + 1)).tolist()
+            self._reach = [ks[lo:hi] for lo, hi in itertools.pairwise(bounds)]
         return self._reach
 
     def kinds(self, receptacle: int, held: int) -> tuple[int, ...]:
@@ -206,6 +212,8 @@ class _ReplayEnv(SubgoalParallelEnv):
         self.low_level_actions = []
         self.low_step_hook = None
         self.world_state = self.world.initial_state(episode.starts)
+        self._facts: tuple | None = None
+        self._moved: Mapping[int, int | None] = {}
 
     @property
     def _reach(self) -> list[list[int]]:
@@ -227,33 +235,43 @@ class _ReplayEnv(SubgoalParallelEnv):
     def mask_bits(self, agent: int) -> np.ndarray:
         """``np.packbits`` of the learnable sub-goal mask of ``agent``
         (:func:`emtp_bench.learnable.env.typed_mask`), bit by bit."""
-        out = _MASK_START.copy()
+        out = bytearray(_MASK_START)
         state = self.world_state
         a = state.agents[agent]
         world = self.world
         tables = self.tables
-        channel = tables.type_channel
-        reach = tables.reach[a.pose]
-        moved = moved_anchors(state)
+        channel = tables.channel_list
+        reach = (tables._reach or tables.reach)[a.pose]
+        if (
+            self._facts is None
+            or state.parent is not self._facts[0]
+            or (state.put_step is not self._facts[1])
+        ):
+            self._facts = (state.parent, state.put_step)
+            self._moved = moved_anchors(state)
+        moved = self._moved
         if moved:  # as EmtpParallelEnv._in_reach
             poses = world.poses
             reach = [k for k in reach if k not in moved]
             reach.extend(k for k, r in moved.items() if r is not None and a.pose in poses[r])
-        for k in reach:
-            if a.held < 0:
-                if world.pickupable[k] and state.held_by[k] < 0:
+        held_by = state.held_by
+        if a.held < 0:
+            pickupable = world.pickupable
+            for k in reach:
+                if pickupable[k] and held_by[k] < 0:
                     bit = FIRST_INTERACTION + channel[k]
                     out[bit >> 3] |= 128 >> (bit & 7)
-                continue
-            if k == a.held or state.held_by[k] >= 0:
-                continue
-            for kind in self.tables.kinds(k, a.held):
-                bit = FIRST_INTERACTION + kind * N_TYPES + channel[k]
-                out[bit >> 3] |= 128 >> (bit & 7)
-        return out
+        else:
+            for k in reach:
+                if k == a.held or held_by[k] >= 0:
+                    continue
+                for kind in tables.kinds(k, a.held):
+                    bit = FIRST_INTERACTION + kind * N_TYPES + channel[k]
+                    out[bit >> 3] |= 128 >> (bit & 7)
+        return np.frombuffer(out, dtype=np.uint8)
 
 
-_MASK_START = np.packbits(np.arange(N_SUBGOAL) < FIRST_INTERACTION)
+_MASK_START = np.packbits(np.arange(N_SUBGOAL) < FIRST_INTERACTION).tobytes()
 _UNSEEN = object()
 
 
