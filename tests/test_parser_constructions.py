@@ -87,7 +87,7 @@ def test_the_labelled_set_covers_every_construction():
         "noun_verb",
         "places",
     }
-    assert len(ROWS) == 85
+    assert len(ROWS) == 89
     assert set(KNOWN_MISREADS) <= {row[1] for row in ROWS}
 
 
@@ -195,6 +195,13 @@ def test_a_put_verb_finds_its_place_in_the_words_when_the_parse_loses_it(parser)
     assert (parsed.canonical_actions(), parsed.destination) == (("clean", "put"), "CoffeeMachine")
     # a carrying verb does not: "take the apple from the fridge to eat" puts nothing
     assert parser.parse("Take the apple from the fridge to eat it.").actions == ()
+
+
+def test_a_class_word_names_a_place_of_the_scene(parser):
+    scene = {"ToiletPaper", "ToiletPaperHanger", "Toilet"}
+    text = "Put the toilet paper on the dispenser."
+    assert parser.parse(text, scene_types=scene).destination == "ToiletPaperHanger"
+    assert parser.parse(text).destination is None  # without a scene "dispenser" is no place
 
 
 def test_extra_carry_verbs_need_an_object(parser):

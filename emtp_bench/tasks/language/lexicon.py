@@ -178,10 +178,12 @@ class LanguageLexicon:
         and GROUNDED_MIN_SHARE of its uses) or that the phrase's class word covers ("table"
         in a bedroom with a side table and no dining table is the side table; "TV stand"
         where only a Dresser stands is the dresser). A phrase that names no present type
-        keeps its scene-free reading."""
+        keeps its scene-free reading. A receptacle phrase the index lacks may still name
+        a present type through the lexicon or its class word ("the dispenser" where a
+        toilet paper hanger hangs)."""
         best = self.resolve_noun(phrase, role)
-        if scene is None or best is None or best in scene:
-            return best
+        if scene is None or best in scene or (best is None and role != "receptacle"):
+            return best  # a place the index lacks may still be a class word's ("dispenser")
         allowed = ROLE_TYPES[role]
         for table in (self._index, self._grounded):
             weights = {

@@ -51,6 +51,7 @@ from emtp_bench.tasks.language.lexicon import LanguageLexicon, language_lexicon
 from emtp_bench.tasks.language.parser_words import (
     EXTRA_CARRY_VERBS,
     NOT_PLACES,
+    OTHER_WORDS,
     PART_HEADS,
     RELATIVE_SURFACES,
     RELATIVE_WORDS,
@@ -619,7 +620,8 @@ class InstructionParser:
             seen.add(prep.i)
             word = prep.lower_
             below = word in UNDER_PREPS
-            destination = not rel and (word in DESTINATION_PREPS or below)
+            inside_of = word == "of" and prep.i > 0 and prep.doc[prep.i - 1].lower_ == "inside"
+            destination = not rel and (word in DESTINATION_PREPS or below or inside_of)
             relation = rel or word in RELATIVE_WORDS or word == "between"
             pobjs = [c for c in prep.children if c.dep_ == "pobj"]
             if destination and not pobjs:  # "inside of the cupboard"
@@ -731,6 +733,17 @@ class InstructionParser:
         place = self._resolve_mention(noun, "receptacle")
         doc = noun.doc
         lemma = noun.lemma_.lower()
+        if place is None and (
+            noun.lower_ in OTHER_WORDS or any(c.lower_ in OTHER_WORDS for c in noun.children)
+        ):  # "from one desk to the other/another (one)": the source's type
+            return self._source_mention(doc)
+        tail = doc[noun.i + 1] if noun.i + 1 < len(doc) else None
+        if place is None and tail is not None and tail.is_alpha and tail.head.i != noun.i:
+            for form in (f"{noun.lower_} {tail.lower_}", f"{noun.lower_} {tail.lemma_.lower()}"):
+                for phrase in (form, _singular(form)):  # "the bathroom/pobj sinks/VERB"
+                    found = self.lexicon.resolve_in_scene(phrase, "receptacle", self._scene)
+                    if found is not None:
+                        return Mention(phrase, "receptacle", found, tail.i, _determiner(noun))
         if (
             (place is None or (place.phrase == lemma and lemma in PART_HEADS))
             and noun.i + 1 < len(doc)
@@ -958,8 +971,11 @@ def _selected(pobj):
 
 
 def _says_back(verb) -> bool:
-    """ "put it back": a particle or adverb "back" on the verb."""
-    return any(c.lower_ == "back" and c.dep_ in ("prt", "advmod") for c in verb.children)
+    """ "put it back": a particle or adverb "back" on the verb (or on its adverb: "put it
+    back/advmod afterwards/advmod")."""
+    adverbs = [c for c in verb.children if c.dep_ in ("prt", "advmod")]
+    adverbs += [g for c in adverbs for g in c.children if g.dep_ in ("prt", "advmod")]
+    return any(c.lower_ == "back" for c in adverbs)
 
 
 def _predicated(tok, refs: set[int]) -> bool:

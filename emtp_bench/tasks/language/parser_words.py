@@ -17,6 +17,12 @@ EXTRA_NAMES: dict[str, tuple[str, str]] = {
     "gas stove": ("StoveBurner", "wordnet: gas_range.n.01"),
     "gas range": ("StoveBurner", "wordnet: gas_range.n.01"),
     "cooktop": ("StoveBurner", "wordnet: stovetop.n.01 (stovetop, cooktop)"),
+    "loveseat": ("Sofa", "wordnet: love_seat.n.01 'small sofa that seats two people'"),
+    "love seat": ("Sofa", "wordnet: love_seat.n.01"),
+    "footrest": ("Ottoman", "wordnet: footstool.n.01 (footstool, footrest, ottoman, tuffet)"),
+    "leg rest": ("Ottoman", "wordnet: legrest.n.01 'a rest for the legs'"),
+    "toilet roll hanger": ("ToiletPaperHanger", "alfred: 2 train descriptions, both the hanger"),
+    "toilet paper hook": ("ToiletPaperHanger", "alfred: 2 train descriptions, both the hanger"),
     "stove top": ("StoveBurner", "alfred: 21 train descriptions, 18 in StoveBurner trajectories"),
 }
 
@@ -24,6 +30,9 @@ EXTRA_NAMES: dict[str, tuple[str, str]] = {
 EXTRA_VERBS: dict[str, tuple[str, str]] = {
     "recycle": ("throw", "alfred: 15 train descriptions, 14 in GarbageCan trajectories"),
 }
+
+#: "move the pen from one desk to the other": the destination is the source's type
+OTHER_WORDS = frozenset(("other", "another"))
 
 #: Verbs that mean put with a destination (as vocab.CARRY_VERBS): lemma -> source.
 EXTRA_CARRY_VERBS: dict[str, str] = {
