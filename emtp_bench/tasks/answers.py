@@ -12,10 +12,15 @@ and it is acceptable only when it is acceptable for both.
 A Sink and its SinkBasin (a Bathtub and its BathtubBasin) are one fixture: graded under the
 basin's name, and every type of the fixture present is accepted with that grade (for heat,
 cool and clean only the basin, which is what performs the action).
+
+A slot's candidate entry depends only on the KB and (action, objects, receptacle, room
+kinds), so :func:`candidates` remembers each one per KB (:func:`kb_memo`), and the scenes
+and mask levels of a build look each up once.
 """
 
 from __future__ import annotations
 
+import weakref
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -71,28 +76,97 @@ def _weakest_in_rooms(
     return min(entries, key=lambda e: e.key)
 
 
+_MEMOS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def kb_memo(kb: KnowledgeBase, name: str) -> dict:
+    """A dict for results that depend only on ``kb`` and their key, kept as long as ``kb``."""
+    memos = _MEMOS.get(kb)
+    if memos is None:
+        memos = _MEMOS[kb] = {}
+    return memos.setdefault(name, {})
+
+
+def _weakest_table(kb: KnowledgeBase, action: str, obj: str, rooms: frozenset) -> dict[str, Graded]:
+    """Receptacle type -> :func:`_weakest_in_rooms` for every type graded in all of
+    ``rooms`` (remembered per KB)."""
+    memo = kb_memo(kb, "weakest")
+    key = (action, obj, rooms)
+    found = memo.get(key)
+    if found is None:
+        graded = set.intersection(*(set(kb.grade_table(action, obj, r)) for r in rooms or [""]))
+        found = memo[key] = {
+            r: entry
+            for r in sorted(graded)
+            if (entry := _weakest_in_rooms(kb, action, obj, r, rooms)) is not None
+        }
+    return found
+
+
+def _slot_table(
+    kb: KnowledgeBase, action: str, objects: tuple[str, ...], rooms: frozenset
+) -> dict[str, Candidate]:
+    """Receptacle type -> the slot's candidate entry for a type standing in room kinds
+    ``rooms``, for every type each object has a grade for there (remembered per KB)."""
+    memo = kb_memo(kb, "slot")
+    key = (action, objects, rooms)
+    found = memo.get(key)
+    if found is not None:
+        return found
+    tables = [_weakest_table(kb, action, obj, rooms) for obj in objects]
+    found = {}
+    for receptacle in tables[0] if tables else ():
+        entries = [t.get(receptacle) for t in tables]
+        if any(e is None for e in entries):
+            continue
+        weakest = min(entries, key=lambda e: e.key)
+        found[receptacle] = Candidate(
+            receptacle,
+            weakest.grade,
+            all(e.acceptable for e in entries),
+            all(e.grade > 0 for e in entries),
+            (weakest.grade, min(e.alfred_count for e in entries), weakest.prior),
+        )
+    memo[key] = found
+    return found
+
+
+Prepared = tuple[tuple[frozenset, tuple[str, ...]], ...]
+
+
+def prepare(present: dict[str, set[str]]) -> Prepared:
+    """``present`` (:func:`present_receptacles`) grouped by room kinds: ``(rooms, types
+    standing in exactly those kinds)``, for :func:`ranked_candidates`."""
+    groups: dict[frozenset, list[str]] = {}
+    for receptacle, rooms in present.items():
+        groups.setdefault(frozenset(rooms), []).append(receptacle)
+    return tuple((rooms, tuple(types)) for rooms, types in groups.items())
+
+
 def candidates(
     kb: KnowledgeBase, action: str, objects: Sequence[str], present: dict[str, set[str]]
 ) -> list[Candidate]:
     """Present candidates of the slot, best evidence first (names order equal evidence)."""
+    return ranked_candidates(kb, action, objects, prepare(present))
+
+
+def ranked_candidates(
+    kb: KnowledgeBase, action: str, objects: Sequence[str], present: Prepared
+) -> list[Candidate]:
+    """:func:`candidates` of a :func:`prepare`-d ``present``, as a scene's slots share it."""
+    objects = tuple(objects)
     out = []
-    for receptacle, rooms in present.items():
-        if receptacle in objects:
-            continue
-        entries = [_weakest_in_rooms(kb, action, obj, receptacle, rooms) for obj in objects]
-        if any(e is None for e in entries):
-            continue
-        weakest = min(entries, key=lambda e: e.key)
-        out.append(
-            Candidate(
-                receptacle,
-                weakest.grade,
-                all(e.acceptable for e in entries),
-                all(e.grade > 0 for e in entries),
-                (weakest.grade, min(e.alfred_count for e in entries), weakest.prior),
-            )
-        )
-    return sorted(out, key=lambda c: (tuple(-v for v in c.key), c.receptacle))
+    for rooms, types in present:
+        table = _slot_table(kb, action, objects, rooms)
+        for receptacle in types:
+            found = table.get(receptacle)
+            if found is not None and receptacle not in objects:
+                out.append(found)
+    return sorted(out, key=_evidence_order)
+
+
+def _evidence_order(c: Candidate) -> tuple:
+    return (-c.key[0], -c.key[1], -c.key[2], c.receptacle)
 
 
 def accepted(cands: Sequence[Candidate]) -> list[Candidate]:

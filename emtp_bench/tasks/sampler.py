@@ -125,10 +125,16 @@ def check_kb(kb: KnowledgeBase) -> None:
 def kb_ranking(
     kb: KnowledgeBase, action: str, objects: tuple[str, ...], kinds: frozenset[str]
 ) -> tuple[str, ...]:
-    """The KB's candidates of the slot in room kinds ``kinds``, best evidence first."""
-    every = {g.receptacle for obj in objects for k in kinds for g in kb.graded(action, obj, k)}
-    ranked = answers.candidates(kb, action, objects, {r: set(kinds) for r in every})
-    return tuple(c.receptacle for c in ranked)
+    """The KB's candidates of the slot in room kinds ``kinds``, best evidence first
+    (remembered per KB, :func:`~emtp_bench.tasks.answers.kb_memo`)."""
+    memo = answers.kb_memo(kb, "ranking")
+    key = (action, tuple(objects), frozenset(kinds))
+    found = memo.get(key)
+    if found is None:
+        every = {g.receptacle for obj in objects for k in kinds for g in kb.graded(action, obj, k)}
+        ranked = answers.candidates(kb, action, objects, {r: set(kinds) for r in every})
+        found = memo[key] = tuple(c.receptacle for c in ranked)
+    return found
 
 
 def base_candidates(
@@ -141,10 +147,12 @@ def base_candidates(
     out: dict[tuple[str, str], list] = {}
 
     processing_present = answers.present_receptacles(scene, action="heat")
+    prepared = answers.prepare(present)  # the scene's slots share one grouping by room kinds
+    processing_prepared = answers.prepare(processing_present)
 
     def base(task_type: str, action: str, objects: tuple[str, ...]) -> BaseTask | None:
-        where = processing_present if action in PROCESS_ACTIONS else present
-        cands = tuple(answers.candidates(kb, action, objects, where))
+        where = processing_prepared if action in PROCESS_ACTIONS else prepared
+        cands = tuple(answers.ranked_candidates(kb, action, objects, where))
         if not answers.accepted(cands):
             return None
         ranking = kb_ranking(kb, action, objects, kinds)
