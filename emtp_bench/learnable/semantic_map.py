@@ -287,15 +287,23 @@ class AgentMaps:
             self.known,
         )
 
-    def window_bits(self, state: WorldState, n: int, seen: np.ndarray | None = None) -> np.ndarray:
+    def window_bits(
+        self,
+        state: WorldState,
+        n: int,
+        seen: np.ndarray | None = None,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
         """``np.packbits(self.window(state, n).ravel())`` (``uint8 (MAP_BYTES,)``), set bit
-        by bit by the compiled :func:`_window_kernel` without making the map; ``seen``
-        (uint8 ``(N_TYPES,)``, zeros) gets 1 for the types of the objects remembered."""
+        by bit by the compiled :func:`_window_kernel` without making the map (into
+        ``out``, zeros, when given); ``seen`` (uint8 ``(N_TYPES,)``, zeros) gets 1 for the
+        types of the objects remembered."""
         table = self.table
         world = self.world
         i, j, heading_deg = world.decode(state.agents[n].pose)
         others = [world.decode(a.pose)[:2] for m, a in enumerate(state.agents) if m != n]
-        out = np.zeros(MAP_BYTES, dtype=np.uint8)
+        if out is None:
+            out = np.zeros(MAP_BYTES, dtype=np.uint8)
         _window_kernel(
             i,
             j,

@@ -362,12 +362,13 @@ def _results(job: _Job, reference: bool, workers: int):
         return
     from emtp_bench.processes import worker_pool
 
-    first = job.data.episodes[job.ids[0]]
-    job.data.world(first.scene_id)  # reads every scene once, before the workers fork
-    _WORKER_JOB = job  # inherited by the forked workers
+    # the first run here: it reads every scene and loads the compiled kernels, which the
+    # forked workers then inherit
+    yield from _run(job, runs[0], reference)
+    _WORKER_JOB = job
     try:
-        with worker_pool(min(workers, len(runs))) as pool:
-            for batch in pool.imap(_run_in_worker, [(r, reference) for r in runs]):
+        with worker_pool(min(workers, len(runs) - 1)) as pool:
+            for batch in pool.imap(_run_in_worker, [(r, reference) for r in runs[1:]]):
                 yield from batch
     finally:
         _WORKER_JOB = None

@@ -137,7 +137,10 @@ class WorldTables:
                 goal_sets.append(poses)
                 channels.append(TYPE_IDS[otype] - 1)
         self.channels = np.array(channels, dtype=np.int64)
-        self.distance = np.stack(fields.steps_of(goal_sets)) if goal_sets else None
+        #: float32 (n_states, N_TYPES): steps from each pose to each type, -1 for none
+        self.by_pose = np.full((world.n_states, N_TYPES), -1.0, dtype=np.float32)
+        if goal_sets:
+            self.by_pose[:, self.channels] = np.stack(fields.steps_of(goal_sets)).T
         self._reach: list[list[int]] | None = None
         self._kinds: dict[tuple[str, str, bool], tuple[int, ...]] = {}
 
@@ -308,33 +311,39 @@ class _Distances:
             (c, next(found) if g else None) for c, g in zip(channels, goal_sets, strict=True)
         ]
 
-    def at(self, state, pose: int) -> np.ndarray:
+    def at(self, state, pose: int, out: np.ndarray) -> np.ndarray:
+        """Fill ``out`` (float32 ``(N_TYPES,)``) with the steps from ``pose``."""
         self._refresh(state)
-        out = np.full(N_TYPES, -1.0, dtype=np.float32)
-        tables = self.tables
-        if tables.distance is not None:
-            out[tables.channels] = tables.distance[:, pose]
+        out[:] = self.tables.by_pose[pose]
         for channel, row in self._moved:
             out[channel] = -1.0 if row is None else row[pose]
         return out
 
 
 class EpisodeRows:
-    """One episode's samples, field by field, made into arrays at the end."""
+    """One episode's samples: the large fields in arrays filled row by row (at most
+    ``capacity`` rows), the others in lists made into arrays at the end."""
 
-    def __init__(self):
-        self.rows: dict[str, list] = {k: [] for k in PER_SAMPLE}
+    LARGE = ("map_bits", "mask_bits", "distance", "seen")
+
+    def __init__(self, capacity: int):
+        self.n = 0
+        self.large = {
+            k: np.zeros((capacity, *FIELDS[k][1]), dtype=FIELDS[k][0]) for k in self.LARGE
+        }
+        self.rows: dict[str, list] = {k: [] for k in PER_SAMPLE if k not in self.LARGE}
 
     def __len__(self) -> int:
-        return len(self.rows["agent"])
+        return self.n
 
     def arrays(self, constants: dict) -> dict[str, np.ndarray]:
-        n = len(self)
+        n = self.n
         out = {}
         for key, (dtype, shape, _) in FIELDS.items():
-            if key in self.rows:
-                values = self.rows[key]
-                out[key] = np.asarray(values, dtype=dtype).reshape(n, *shape)
+            if key in self.large:
+                out[key] = self.large[key][:n]
+            elif key in self.rows:
+                out[key] = np.asarray(self.rows[key], dtype=dtype).reshape(n, *shape)
             else:
                 value = np.asarray(constants[key], dtype=dtype).reshape(shape)
                 out[key] = np.broadcast_to(value, (n, *shape))
@@ -393,12 +402,13 @@ def export_episode_fast(
     pending = [env.world_state]
     env.low_step_hook = pending.append
     distances = _Distances(tables)
-    channel = tables.type_channel
+    channel = tables.channel_list
     names = env.possible_agents
     results: list[str | None] = [None] * len(names)
     previous = [NO_SUBGOAL] * len(names)
-    rows = EpisodeRows()
+    rows = EpisodeRows(len(wins) * len(names))
     add = {k: v.append for k, v in rows.rows.items()}
+    large = rows.large
     for w, win in enumerate(wins):
         if not env.agents:
             break
@@ -415,10 +425,12 @@ def export_episode_fast(
             i, j, heading = world.decode(agent.pose)
             move, dx, dy, rot, stop = subgoal_index((i, j, heading // 90), sub, world.types)
             result = results[a]
-            seen = np.zeros(N_TYPES, dtype=np.uint8)
-            add["map_bits"](maps.window_bits(state, a, seen))
-            add["mask_bits"](env.mask_bits(a))
-            add["held"](0 if agent.held < 0 else int(channel[agent.held]) + 1)
+            r = rows.n
+            maps.window_bits(state, a, large["seen"][r], large["map_bits"][r])
+            large["mask_bits"][r] = env.mask_bits(a)
+            distances.at(state, agent.pose, large["distance"][r])
+            rows.n += 1
+            add["held"](0 if agent.held < 0 else channel[agent.held] + 1)
             add["last_result"](0 if result is None else RESULT_CODES.index(result) + 1)
             add["subtask"](upcoming[w][a])
             add["prev_subgoal"](previous[a])
@@ -427,14 +439,15 @@ def export_episode_fast(
             add["dy"](dy)
             add["rot"](rot)
             add["stop"](stop)
-            add["distance"](distances.at(state, agent.pose))
-            add["seen"](seen)
             add["window"](w)
             add["agent"](a)
             previous[a] = move
-            moves[name], missing = resolve(env, "subgoal", a, move)
-            if missing:
-                absent.append(a)
+            if move < FIRST_INTERACTION:
+                moves[name] = move
+            else:
+                moves[name], missing = resolve(env, "subgoal", a, move)
+                if missing:
+                    absent.append(a)
         env.step(moves)
         results = list(env._results)
         for a in absent:
