@@ -13,12 +13,15 @@ re-execution (steps, success, the expert's L), and the source split's manifest s
 :func:`export_episode` is the definition (the learnable environment as a training loop
 sees it); :func:`export_split` runs the fast path of :mod:`.replay`, which writes the same
 samples, unless ``reference=True``. With ``workers > 1`` runs of consecutive episodes
-(one scene at a time) go to that many processes and come back in order, so the shards are
-the same bytes for any number of workers.
+(one scene at a time) go to that many processes, at most two per worker ahead of the
+writer, and come back in order, so the shards are the same bytes for any number of
+workers.
 """
 
 from __future__ import annotations
 
+import collections
+import itertools
 import json
 import time
 from dataclasses import dataclass
@@ -368,7 +371,16 @@ def _results(job: _Job, reference: bool, workers: int):
     _WORKER_JOB = job
     try:
         with worker_pool(min(workers, len(runs) - 1)) as pool:
-            for batch in pool.imap(_run_in_worker, [(r, reference) for r in runs[1:]]):
+            todo = iter(runs[1:])
+            pending: collections.deque = collections.deque()
+            for indices in itertools.islice(todo, 2 * workers):  # at most 2 per worker ahead
+                pending.append(pool.apply_async(_run_in_worker, ((indices, reference),)))
+            while pending:
+                batch = pending.popleft().get()
+                following = next(todo, None)
+                if following is not None:
+                    args = ((following, reference),)
+                    pending.append(pool.apply_async(_run_in_worker, args))
                 yield from batch
     finally:
         _WORKER_JOB = None
