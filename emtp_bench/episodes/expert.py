@@ -105,30 +105,49 @@ def _prioritized(
     world: World, routes: Routes, starts: Sequence[int], allocation: Allocation, lower: int
 ) -> ExpertPlan | None:
     """The best plan over every priority order of the moving agents (fewest joint steps,
-    then fewest actions); ``None`` if no order yields one within the horizon."""
+    then fewest actions); ``None`` if no order yields one within the horizon.
+
+    An agent's plan depends only on the agents planned before it, in their order, so each
+    prefix of the priority orders is planned once (the orders share their first agents)."""
     movers = [a for a, order in enumerate(allocation) if order]
     idle = [a for a, order in enumerate(allocation) if not order]
+    idle_tracks = [[starts[a] >> 2] for a in idle]
+    planned: dict[tuple[int, ...], tuple[tuple[Action, ...], list[int]] | None] = {}
+
+    def plan_last(prefix: tuple[int, ...]) -> tuple[tuple[Action, ...], list[int]] | None:
+        """(actions, cells over time) of ``prefix[-1]`` after the agents before it."""
+        if prefix not in planned:
+            reserved = Reservations(world.grid.n_cells)
+            for track in idle_tracks:
+                reserved.add(track)
+            for k in range(1, len(prefix)):
+                reserved.add(planned[prefix[:k]][1])
+            a = prefix[-1]
+            stages = routes.route(allocation[a]).stages
+            try:
+                actions = plan_agent(world, starts[a], stages, reserved, lower + HORIZON_SLACK)
+            except ExpertError:
+                planned[prefix] = None
+            else:
+                planned[prefix] = (tuple(actions), _track(world, starts[a], actions))
+        return planned[prefix]
+
     best = None
     for priority in itertools.permutations(movers):
-        reserved = Reservations(world.grid.n_cells)
-        for a in idle:
-            reserved.add([starts[a] >> 2])
         per_agent: list[tuple[Action, ...]] = [()] * len(starts)
-        try:
-            for a in priority:
-                stages = routes.route(allocation[a]).stages
-                actions = plan_agent(world, starts[a], stages, reserved, lower + HORIZON_SLACK)
-                per_agent[a] = tuple(actions)
-                reserved.add(_track(world, starts[a], actions))
-        except ExpertError:
-            continue
-        makespan = max(len(x) for x in per_agent)
-        plan = ExpertPlan(tuple(per_agent), allocation, makespan, lower, _count(per_agent))
-        if best is None or (plan.makespan, plan.total_actions) < (
-            best.makespan,
-            best.total_actions,
-        ):
-            best = plan
+        for k, a in enumerate(priority):
+            found = plan_last(priority[: k + 1])
+            if found is None:
+                break
+            per_agent[a] = found[0]
+        else:  # every agent of this order has a plan
+            makespan = max(len(x) for x in per_agent)
+            plan = ExpertPlan(tuple(per_agent), allocation, makespan, lower, _count(per_agent))
+            if best is None or (plan.makespan, plan.total_actions) < (
+                best.makespan,
+                best.total_actions,
+            ):
+                best = plan
     return best
 
 
