@@ -291,11 +291,12 @@ def recipe_figures(opts, parser: InstructionParser, examples: list) -> None:
         ]
     )
     matched(generated, size, recipe.seed)
+    matched(both, size, recipe.seed, "templates + paraphrases")
     print_grammar("templates", [t for group in templates for t in group])
     print_grammar("paraphrases", [t for group in generated for t in group])
 
 
-def matched(groups: list[list[str]], size: int, seed: int) -> None:
+def matched(groups: list[list[str]], size: int, seed: int, name: str = "paraphrases") -> None:
     """Diversity of random sets of tasks holding about ``size`` sentences (ALFRED valid's
     size), over MATCHED_DRAWS draws: the mean and the 2.5-97.5 percentile range."""
     rng = np.random.default_rng([seed, size])
@@ -308,7 +309,7 @@ def matched(groups: list[list[str]], size: int, seed: int) -> None:
         words.append(d.distinct_words)
         d2.append(d.distinct_2)
     print(
-        f"  paraphrases, {k} tasks drawn {MATCHED_DRAWS} times (about {size} sentences, as "
+        f"  {name}, {k} tasks drawn {MATCHED_DRAWS} times (about {size} sentences, as "
         f"ALFRED valid): distinct words {np.mean(words):.0f} "
         f"[{np.percentile(words, 2.5):.0f}, {np.percentile(words, 97.5):.0f}], distinct-2 "
         f"{np.mean(d2):.3f} [{np.percentile(d2, 2.5):.3f}, {np.percentile(d2, 97.5):.3f}]"

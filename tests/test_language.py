@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from click.testing import CliRunner
 
@@ -10,9 +12,20 @@ from emtp_bench.errors import EmtpError
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.tasks.language.diversity import diversity, words_of
 from emtp_bench.tasks.language.evaluate import kb_specs
+from emtp_bench.tasks.language.grammar import grammar_problems
 from emtp_bench.tasks.language.lexicon import language_lexicon
 from emtp_bench.tasks.language.paraphrase import (
+    FIRST_THEN_FRAMES,
+    MODIFIER_FRAMES,
+    MODIFIER_WORDS,
+    NEED_FRAMES,
     PATTERNS,
+    POLITE_FRAMES,
+    QUESTION_FRAMES,
+    REQUEST_FRAMES,
+    SITUATION_FRAMES,
+    STATE_FRAMES,
+    STATE_FRAMES_III,
     Paraphraser,
     expected_parse,
     paraphrase,
@@ -188,31 +201,86 @@ def test_paraphrases_are_deterministic_and_faithful(paraphraser, parser):
         assert sum(result.discarded.values()) == result.candidates - len(result)
 
 
+def _frame_pattern(frames, end: str = "") -> re.Pattern:
+    """A regex matching a sentence of any of ``frames`` (each slot: one or more words),
+    then ``end``."""
+    parts = [re.sub(r"\\\{[A-Za-z]+\\\}", ".+", re.escape(f)) + end for f in frames]
+    return re.compile("|".join(f"(?:{p})" for p in parts), re.IGNORECASE)
+
+
+def _sentence_frames() -> dict[str, re.Pattern]:
+    request = [r.rstrip(".?") for r in REQUEST_FRAMES]
+    situation = [
+        f"{state} {r}" for frames in SITUATION_FRAMES.values() for state in frames for r in request
+    ]
+    return {
+        "polite": _frame_pattern(POLITE_FRAMES),
+        "need": _frame_pattern(NEED_FRAMES),
+        "question": _frame_pattern(QUESTION_FRAMES),
+        "state": _frame_pattern(STATE_FRAMES + STATE_FRAMES_III),
+        "situation": _frame_pattern(situation, "[.?]"),
+        "first_then": _frame_pattern(FIRST_THEN_FRAMES),
+        "modifier": _frame_pattern(MODIFIER_FRAMES),
+    }
+
+
 def test_patterns_cover_the_sentence_kinds(paraphraser):
-    result = paraphraser.paraphrase(BREAD_III, n=30, seed=0)
+    result = paraphraser.paraphrase(BREAD_III, n=40, seed=0)
     patterns = {p.pattern.split("+")[0] for p in result}
     assert patterns == set(PATTERNS["III"])
     assert any(p.pattern.endswith("+pronoun") and " it " in p.text for p in result)
+    frames = _sentence_frames()
     for p in result:
         lower = p.text.lower()
-        if p.pattern == "need":
-            assert any(w in lower for w in ("need", "like", "want", "has to", "get")), p.text
-        if p.pattern.startswith("question"):
+        kind = p.pattern.split("+")[0]
+        if kind in frames:  # every sentence is one of its pattern's frames
+            assert frames[kind].fullmatch(p.text), p.text
+        if kind == "question":
             assert p.text.endswith("?"), p.text
-        if p.pattern.startswith("state"):
+        if kind == "state":
             assert any(w in lower for w in ("warm", "hot")), p.text
-        if p.pattern.startswith("situation"):  # how the bread is, then the request
-            assert "cold" in lower and " it " in p.text, p.text
-        if p.pattern.startswith("polite"):
-            polite = ("please", "would", "could", "can you", "i'd like you", "chance", "favor")
-            polite += ("moment", "go ahead", "kindly")
-            assert any(w in lower for w in polite), p.text
-        if p.pattern.startswith("first_then"):
-            assert any(w in lower for w in ("then", "after that", "once done")), p.text
+        if kind == "situation":  # how the bread is, then the request
+            assert any(w in lower for w in ("cold", "chilly")) and " it " in p.text, p.text
+        if kind == "modifier":  # "put a heated bread ..." never: bread takes "the"
+            assert re.search(r"\bthe (heated|cooked|warm|hot|warmed) bread\b", lower), p.text
     verbs = {s.phrase for p in result for s in p.substitutions if s.slot == "verb"}
     assert len(verbs) >= 2
     simple = paraphraser.paraphrase(TaskSpec("I", "put", ("Book",), "Shelf"), n=10, seed=0)
-    assert "first_then" not in {p.pattern for p in simple}
+    assert {"first_then", "modifier"}.isdisjoint({p.pattern for p in simple})
+
+
+def test_new_sentence_patterns_parse_back(paraphraser, parser):
+    """Each frame of each pattern, forced on tasks of every type, reads back to its task in
+    at least 90 % of candidates, and every kept one is faithful."""
+    import numpy as np
+
+    specs = [*SPECS, TaskSpec("III", "cool", ("Apple",), "Fridge", "DiningTable")]
+    lengths = {
+        "polite": len(POLITE_FRAMES),
+        "need": len(NEED_FRAMES),
+        "question": len(QUESTION_FRAMES),
+        "state": len(STATE_FRAMES),
+        "first_then": len(FIRST_THEN_FRAMES),
+        "modifier": len(MODIFIER_FRAMES),
+    }
+    cands = []
+    for spec in specs:
+        rng = np.random.default_rng(7)
+        for pattern, count in lengths.items():
+            if pattern not in PATTERNS[spec.task_type]:
+                continue
+            for frame in range(count):
+                cand = paraphraser._draw(spec, rng)
+                cand.pattern, cand.frame = pattern, frame
+                cands.append((spec, cand))
+    paraphraser._realise([c for _s, c in cands])
+    parses = parser.parse_many([c.text or "" for _s, c in cands])
+    failed = [
+        (c.pattern, c.text)
+        for (spec, c), parsed in zip(cands, parses, strict=True)
+        if c.text is None or roundtrip_reason(spec, parsed) is not None
+    ]
+    assert len(failed) <= 0.1 * len(cands), failed
 
 
 def test_failed_round_trips_are_discarded_and_counted(kb, parser):
@@ -330,3 +398,84 @@ def test_cli_prints_parse_paraphrases_and_discards():
     assert again.output == out
     bad = runner.invoke(paraphrase_command, ["Open the door"])
     assert bad.exit_code != 0 and isinstance(bad.exception, EmtpError)
+
+
+def test_the_same_task_in_two_scenes_is_said_in_other_words(paraphraser):
+    """A task's stream is keyed by its scene's types too: the same task in two scenes (or at
+    two mask levels) gets other sentences; the same task and scene always the same."""
+    kitchen = frozenset({"Bread", "Microwave", "CounterTop", "Fridge", "SinkBasin"})
+    other = kitchen | {"Toaster"}
+    a = paraphraser.paraphrase(BREAD_III, n=5, seed=0, scene_types=kitchen).texts
+    again = paraphraser.paraphrase(BREAD_III, n=5, seed=0, scene_types=kitchen).texts
+    b = paraphraser.paraphrase(BREAD_III, n=5, seed=0, scene_types=other).texts
+    assert a == again
+    assert a != b
+
+
+def test_modifier_sentences_say_the_process_before_the_noun(paraphraser, parser):
+    """ "Put a heated apple on the table": "a"/"an" by the modifier's sound, "the" for a
+    mass noun, no "cooked" for what is not food; each reads back to its task."""
+    import numpy as np
+
+    cases = [
+        (TaskSpec("III", "heat", ("Apple",), "Microwave", "DiningTable"), "heat"),
+        (TaskSpec("III", "heat", ("Mug",), "Microwave", "CounterTop"), "heat"),
+        (TaskSpec("III", "heat", ("Bread",), "Microwave", "CounterTop"), "heat"),
+        (TaskSpec("III", "cool", ("Tomato",), "Fridge", "CounterTop"), "cool"),
+        (TaskSpec("III", "clean", ("Plate",), "SinkBasin", "Cabinet"), "clean"),
+    ]
+    cands = []
+    for spec, _action in cases:
+        rng = np.random.default_rng(3)
+        for _ in range(12):
+            cand = paraphraser._draw(spec, rng)
+            cand.pattern = "modifier"
+            cands.append((spec, cand))
+    paraphraser._realise([c for _s, c in cands])
+    parses = parser.parse_many([c.text for _s, c in cands])
+    words = {w for ws in MODIFIER_WORDS.values() for w, _n in ws}
+    kept = 0
+    for (spec, cand), parsed in zip(cands, parses, strict=True):
+        lower = cand.text.lower()
+        said = re.search(
+            r"\b(a|an|the) (\w+) (?:\w+ )?" + r"(?:apple|mug|cup|bread|tomato|plate)", lower
+        )
+        assert said and said.group(2) in words, cand.text
+        if said.group(1) != "the":
+            assert said.group(1) == ("an" if said.group(2)[0] in "aeiou" else "a"), cand.text
+        if spec.objects == ("Bread",):
+            assert said.group(1) == "the", cand.text
+        if spec.objects == ("Mug",):
+            assert "cooked" not in lower, cand.text
+        assert grammar_problems(cand.text) == [], cand.text
+        kept += roundtrip_reason(spec, parsed) is None
+    assert kept >= 0.9 * len(cands)
+
+
+def test_openers_and_adverbs_keep_case_and_place():
+    from emtp_bench.tasks.language.paraphrase import _open
+
+    assert _open("Heat the bread.", "Okay,") == "Okay, heat the bread."
+    assert _open("I'd like the bread warm.", "So,") == "So, I'd like the bread warm."
+    assert _open("Heat the bread.", "Hello!") == "Hello! Heat the bread."
+    assert _open("Oh no, the bread is cold. Heat it.", "Now,").startswith("Oh no")
+
+
+def test_adverbs_follow_the_object_and_its_particle(paraphraser, parser):
+    import numpy as np
+
+    spec = TaskSpec("I", "heat", ("Bread",), "Microwave")
+    rng = np.random.default_rng(5)
+    cands = []
+    for _ in range(40):
+        cand = paraphraser._draw(spec, rng)
+        cand.pattern, cand.extra, cand.opener = "imperative", 0.01, 1.0
+        cands.append(cand)
+    paraphraser._realise(cands)
+    texts = [c.text for c in cands if c.text]
+    assert texts and all("thoroughly" in t for t in texts)
+    for text in texts:  # "warm the bread up thoroughly", never "warm up thoroughly the bread"
+        assert not re.search(r"\b(up|down|off) thoroughly the\b", text), text
+        assert grammar_problems(text) == [], text
+    parses = parser.parse_many(texts)
+    assert sum(roundtrip_reason(spec, p) is None for p in parses) >= 0.9 * len(texts)

@@ -23,6 +23,11 @@ from emtp_bench.tasks.language.paraphrase import Paraphraser
         ("Put the bread on the counter", "final_punctuation"),
         ("Could you heat the bread , please?", "punctuation"),
         ("Heat {object}.", "slot"),
+        ("Heat the bread for me for me.", "doubled_phrase"),
+        ("Cool a bowl and afterwards. Afterwards, place it on the shelf.", "dangling_conjunction"),
+        ("Wash the mug and.", "dangling_conjunction"),
+        ("Put a heated bread on the table.", "mass_article"),
+        ("Throw a trash away.", "mass_article"),
     ],
 )
 def test_each_rule_finds_its_fault(text, rule):
@@ -39,6 +44,11 @@ def test_each_rule_finds_its_fault(text, rule):
         "I need the mug and the cup heated.",
         "Throw it away.",
         "Could you rinse the mug, please?",
+        "Put the heated bread on the table.",
+        "Put a soap bottle away.",
+        "Wash the mug. Afterwards, put it in the cabinet.",
+        "Step one: heat the bread. Step two: put it on the counter.",
+        "Heat it and then put it on the counter.",
     ],
 )
 def test_good_sentences_pass(text):

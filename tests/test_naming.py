@@ -16,6 +16,7 @@ from emtp_bench.pipeline.recipe import load_recipe
 from emtp_bench.scenes.fixtures import fixture_of
 from emtp_bench.scenes.store import read_scenes
 from emtp_bench.tasks.language.audit import Problem, instruction_problems
+from emtp_bench.tasks.language.grammar import grammar_problems
 from emtp_bench.tasks.language.naming import name_table, unambiguous_noun
 from emtp_bench.tasks.language.paraphrase import Paraphraser, expected_parse, roundtrip_reason
 from emtp_bench.tasks.language.parser import InstructionParser
@@ -300,3 +301,4 @@ def test_every_paraphrase_of_a_build_parses_back_to_its_task(build_rows):
     for (spec, _types, text), a, g in zip(items, alone, grounded, strict=True):
         assert roundtrip_reason(spec, a) is None, (text, a)
         assert roundtrip_reason(spec, g) is None, (text, g)
+    assert [t for t in texts if grammar_problems(t)] == []  # and each passes the grammar check

@@ -3,6 +3,10 @@
 :func:`grammar_problems` lists the rules a sentence breaks:
 
 * ``doubled_word``: a word said twice in a row ("the the", "it it");
+* ``doubled_phrase``: two words said twice in a row ("heat it for me for me");
+* ``dangling_conjunction``: a clause ending in a joiner ("cool it and afterwards.");
+* ``mass_article``: "a"/"an" before a mass noun (:data:`~.vocab.DEFINITE_ONLY`: "a bread",
+  "a heated bread"; "a soap bottle" names a bottle and passes);
 * ``article_sound``: "a" before a vowel letter or "an" before a consonant letter (names that
   break the letter rule, "a used mug", "an hour", are not generated);
 * ``particle_after_pronoun``: a particle between a verb and its pronoun ("throw away it");
@@ -23,12 +27,23 @@ import re
 from collections import Counter
 from collections.abc import Iterable
 
+from emtp_bench.tasks.language.vocab import DEFINITE_ONLY
+
 PARTICLES = "away|up|down|off|out|back"
+#: nouns after a mass noun that make it a compound naming a count thing ("a soap bottle")
+COMPOUND_HEADS = "bottle|bar|dispenser|shaker|can|bin|bag|knife|loaf|slice|glass|head|box"
 SINGULAR_VERBS = "is|has|needs|gets|was"
 _VOWEL_SOUND = re.compile(r"\ba ([aeiou]\w*)", re.IGNORECASE)
 _CONSONANT_SOUND = re.compile(r"\ban ([b-df-hj-np-tv-z]\w*)", re.IGNORECASE)
 RULES: dict[str, re.Pattern] = {
     "doubled_word": re.compile(r"\b(\w+) \1\b", re.IGNORECASE),
+    "doubled_phrase": re.compile(r"\b(\w+ \w+) \1\b", re.IGNORECASE),
+    "dangling_conjunction": re.compile(r"\band(?: then| afterwards)?[.?!;]|\bthen[.?!;]", re.I),
+    "mass_article": re.compile(
+        rf"\ban? (?:\w+ )?(?:{'|'.join(sorted(w for w in DEFINITE_ONLY if ' ' not in w))})\b"
+        rf"(?! (?:{COMPOUND_HEADS})\b)",
+        re.IGNORECASE,
+    ),
     "particle_after_pronoun": re.compile(rf"\b\w+ (?:{PARTICLES}) (?:it|them)\b", re.IGNORECASE),
     "agreement": re.compile(
         rf"\b(?:the|a|an) [\w ]+? and (?:the|a|an) [\w ]+? (?:{SINGULAR_VERBS})\b", re.IGNORECASE

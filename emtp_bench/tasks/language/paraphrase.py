@@ -68,7 +68,16 @@ from emtp_bench.tasks.spec import TaskSpec
 PATTERNS: dict[str, tuple[str, ...]] = {
     "I": ("imperative", "polite", "need", "question", "state", "situation"),
     "II": ("imperative", "polite", "need", "question", "state", "situation"),
-    "III": ("imperative", "polite", "need", "question", "state", "situation", "first_then"),
+    "III": (
+        "imperative",
+        "polite",
+        "need",
+        "question",
+        "state",
+        "situation",
+        "first_then",
+        "modifier",
+    ),
     "IV": ("imperative", "polite", "need", "statement"),
 }
 POLITE_FRAMES = (
@@ -90,8 +99,33 @@ POLITE_FRAMES = (
     "I'd appreciate it if you could {s}.",
     "It would help if you could {s}.",
     "Quick favor: {s}.",
+    "I need you to {s}.",
+    "Could I ask you to {s}?",
+    "Do you think you could {s}?",
+    "Would it be possible to {s}?",
+    "Would you be able to {s}?",
+    "Don't forget to {s}.",
+    "Remember to {s}.",
+    "Be sure to {s}.",
+    "Your task: {s}.",
+    "Your next job is to {s}.",
+    "Next, {s}.",
+    "Now {s}.",
+    "Okay, {s}.",
+    "Alright, {s}, please.",
+    "Hi! Please {s}.",
+    "{S}, thanks.",
+    "{S}. Thank you!",
+    "{S} when you can.",
+    "{S} as soon as you can.",
+    "{S} right away, please.",
+    "Let's {s}.",
+    "You should {s}.",
+    "Help me out and {s}.",
+    "Any chance you could {s}?",
+    "Would you mind if I asked you to {s}?",
 )
-POLITE_FRAMES_IV = POLITE_FRAMES[:4]  # Type IV's sentences are built from their parts
+POLITE_FRAMES_IV = POLITE_FRAMES  # Type IV's sentences are built from their parts
 #: {NP}/{np}: the object phrase; {vp}: the participle phrase; {is}/{needs}/{has}/{gets}
 #: agree with one object or two
 NEED_FRAMES = (
@@ -106,8 +140,17 @@ NEED_FRAMES = (
     "We need {np} {vp}.",
     "It would be great to have {np} {vp}.",
     "I'm hoping to get {np} {vp}.",
+    "I'd love to have {np} {vp}.",
+    "{NP} must be {vp}.",
+    "{NP} should get {vp}.",
+    "{NP} still {needs} to be {vp}.",
+    "{NP} {is} supposed to be {vp}.",
+    "Have {np} {vp}, please.",
+    "We'll need {np} {vp}.",
+    "I'd prefer {np} {vp}.",
+    "{NP} {is} waiting to be {vp}.",
 )
-NEED_FRAMES_IV = NEED_FRAMES[:3]
+NEED_FRAMES_IV = NEED_FRAMES
 QUESTION_FRAMES = (
     "Can {np} be {vp}?",
     "Could {np} be {vp}, please?",
@@ -115,6 +158,16 @@ QUESTION_FRAMES = (
     "Would you see that {np} {is} {vp}?",
     "Is it possible to get {np} {vp}?",
     "Any chance {np} could be {vp}?",
+    "Could you make sure {np} {gets} {vp}?",
+    "Would you get {np} {vp}?",
+    "Can you have {np} {vp}?",
+    "Could {np} please be {vp}?",
+    "Will you see to it that {np} {is} {vp}?",
+    "May I have {np} {vp}?",
+    "Can I get {np} {vp}, please?",
+    "Can we get {np} {vp}?",
+    "Could we have {np} {vp}?",
+    "Mind getting {np} {vp}?",
 )
 #: {adj}: a state of the action; {b}: Type III's put clause
 STATE_FRAMES = (
@@ -125,6 +178,14 @@ STATE_FRAMES = (
     "{NP} {needs} to be {adj}.",
     "{NP} ought to be {adj}.",
     "Ideally, {np} should be {adj}.",
+    "{NP} {has} to be {adj}.",
+    "{NP} must be {adj}.",
+    "Please make {np} {adj}.",
+    "Can you make sure {np} {is} {adj}?",
+    "I need {np} to be {adj}.",
+    "{NP} {is} supposed to be {adj}.",
+    "Let's make {np} {adj}.",
+    "I'd prefer {np} {adj}.",
 )
 STATE_FRAMES_III = (
     "Make sure {np} {is} {adj}, then {b}.",
@@ -132,6 +193,10 @@ STATE_FRAMES_III = (
     "I want {np} {adj}, so {b}.",
     "{NP} should be {adj}. Then {b}.",
     "{NP} {needs} to be {adj} before you {b}.",
+    "Once {np} {is} {adj}, {b}.",
+    "First make {np} {adj}, then {b}.",
+    "{NP} {has} to be {adj}; after that, {b}.",
+    "Make {np} {adj} and {b}.",
 )
 #: Predicative states of the processes, weighted by their uses in ALFRED's train task
 #: descriptions (word counts, all senses): warm 368, hot 139; chilled 1246, cold 545, cool
@@ -143,11 +208,14 @@ STATE_WORDS: dict[str, tuple[tuple[str, int], ...]] = {
 }
 #: ``situation``: how things are, then the request ("The bread is cold. Warm it up, please.").
 #: States opposite to a process's, weighted by their uses in ALFRED's train task and step
-#: descriptions (word counts): cold 673; warm 530, hot 173; dirty 464.
+#: descriptions (word counts): cold 673; warm 530, hot 173; dirty 464. WordNet 3.0 lemmas
+#: ALFRED does not use take a tenth of the attested word's weight: chilly (chilly.s.01),
+#: lukewarm (lukewarm.s.02), grimy, grubby (grimy.s.01 'thoroughly dirty'), soiled
+#: (dirty.a.01).
 SITUATION_STATES: dict[str, tuple[tuple[str, int], ...]] = {
-    "heat": (("cold", 673),),
-    "cool": (("warm", 530), ("hot", 173)),
-    "clean": (("dirty", 464),),
+    "heat": (("cold", 673), ("chilly", 67)),
+    "cool": (("warm", 530), ("hot", 173), ("lukewarm", 53)),
+    "clean": (("dirty", 464), ("grimy", 46), ("grubby", 46), ("soiled", 46)),
 }
 SITUATION_FRAMES: dict[str, tuple[str, ...]] = {
     "process": (
@@ -156,6 +224,12 @@ SITUATION_FRAMES: dict[str, tuple[str, ...]] = {
         "{NP} {is} too {adj}.",
         "Looks like {np} {is} {adj}.",
         "I noticed {np} {is} {adj}.",
+        "{NP} {is} still {adj}.",
+        "{NP} {is} way too {adj}.",
+        "I think {np} {is} {adj}.",
+        "Oh no, {np} {is} {adj}.",
+        "It seems {np} {is} {adj}.",
+        "{NP} {is} kind of {adj} right now.",
     ),
     "put": (
         "{NP} {is} lying around.",
@@ -163,6 +237,10 @@ SITUATION_FRAMES: dict[str, tuple[str, ...]] = {
         "{NP} {is} in the way.",
         "{NP} {has} been left out.",
         "Someone left {np} out.",
+        "{NP} {is} sitting out.",
+        "{NP} {is} in the wrong spot.",
+        "{NP} {is} cluttering things up.",
+        "{NP} {is} not where {it} {belongs}.",
     ),
     "throw": (
         "{NP} {has} gone bad.",
@@ -170,6 +248,10 @@ SITUATION_FRAMES: dict[str, tuple[str, ...]] = {
         "Nobody needs {np} any more.",
         "We're done with {np}.",
         "{NP} {is} broken.",
+        "{NP} {has} seen better days.",
+        "{NP} {is} worn out.",
+        "{NP} {is} useless now.",
+        "{NP} {is} just taking up space.",
     ),
 }
 REQUEST_FRAMES = (
@@ -180,6 +262,14 @@ REQUEST_FRAMES = (
     "{R}, please.",
     "Go ahead and {r}.",
     "Would you {r}?",
+    "Can you please {r}?",
+    "Just {r}.",
+    "{R} for me.",
+    "{R}, would you?",
+    "Time to {r}.",
+    "Let's {r}.",
+    "Please {r} when you can.",
+    "{R}, thanks.",
 )
 #: Type III's {prep}: the receptacle's preposition (:func:`~emtp_bench.tasks.spec.preposition`)
 #: or a variant of it, weighted by ALFRED's train task descriptions after a put verb: in 5211,
@@ -197,8 +287,73 @@ FIRST_THEN_FRAMES = (
     "{A}. After that, {b}.",
     "{A}; once that's done, {b}.",
     "{A}, and once done, {b}.",
+    "Step one: {a}. Step two: {b}.",
+    "{A}. Next, {b}.",
+    "{A}. When that's done, {b}.",
+    "{A}. Afterwards, {b}.",
+    "To begin, {a}; next, {b}.",
+    "{A} before you {b}.",
+    "{A}, and finally {b}.",
 )
+#: ``modifier`` (Type III): the process said before the object's noun, as most of ALFRED's
+#: descriptions say it ("Put a heated apple on the table."); the words weighted by their uses
+#: right after an article in ALFRED's train task descriptions of that process: heated 687,
+#: cooked 443, warm 250, hot 126, warmed 105; chilled 1048, cold 449, cooled 187, cool 29;
+#: clean 844, washed 274, cleaned 239, rinsed 173.
+MODIFIER_WORDS: dict[str, tuple[tuple[str, int], ...]] = {
+    "heat": (("heated", 687), ("cooked", 443), ("warm", 250), ("hot", 126), ("warmed", 105)),
+    "cool": (("chilled", 1048), ("cold", 449), ("cooled", 187), ("cool", 29)),
+    "clean": (("clean", 844), ("washed", 274), ("cleaned", 239), ("rinsed", 173)),
+}
+#: the verb a participle modifier says, which must fit the object (:func:`~.vocab.verb_fits`)
+MODIFIER_VERBS = {"cooked": "cook", "rinsed": "rinse", "washed": "wash"}
+MODIFIER_FRAMES = (
+    "{S}.",
+    "Please {s}.",
+    "Could you {s}?",
+    "Can you {s}?",
+    "{S}, please.",
+    "I need you to {s}.",
+    "I'd like you to {s}.",
+    "Go {s}.",
+    "Your task is to {s}.",
+    "Would you {s}?",
+)
+#: adverbs a state word may take ("nice and warm"), said in ADVERB_SHARE of state sentences
+STATE_ADVERBS: dict[str, tuple[str, ...]] = {
+    "warm": ("nice and", "really"),
+    "hot": ("nice and", "really"),
+    "cold": ("nice and", "really", "properly"),
+    "cool": ("nice and",),
+    "chilled": ("properly", "well"),
+    "clean": ("nice and", "completely", "properly", "perfectly"),
+    "washed": ("properly", "well"),
+    "rinsed": ("properly", "well"),
+}
+ADVERB_SHARE = 0.3
+#: the state words that are adjectives, not participles ("make the mug clean")
+ADJECTIVES = frozenset(("warm", "hot", "cold", "cool", "clean"))
+#: adverbs of the first action, said after its object in ADVERB_SHARE of imperative, polite
+#: and first_then sentences ("wash the mug well and put it in the cabinet")
+VERB_ADVERBS: dict[str, tuple[str, ...]] = {
+    "heat": ("thoroughly", "for a bit", "for a minute", "a little"),
+    "cool": ("for a while", "for a bit", "thoroughly", "well"),
+    "clean": ("well", "thoroughly", "carefully", "properly"),
+    "put": ("carefully", "properly", "neatly"),
+    "throw": ("for good",),
+}
+PARTICLE_WORDS = frozenset(("away", "up", "down", "off", "out", "back"))
+#: ``OPENERS``: a word to open a sentence with, said in OPENER_SHARE of sentences of the
+#: patterns that have no opening of their own
+OPENERS = ("Okay,", "Alright,", "So,", "Right,", "Hello!", "Hi there!", "Hey,", "Now,", "Next,")
+OPENER_SHARE = 0.12
+OPENED_ALREADY = re.compile(
+    r"(?:Oh|Okay|Alright|So|Right|Hello|Hi|Hey|Now|Next|First|Step|To begin|Quick|Looks|"
+    r"It seems|I noticed|I think|Ideally|Someone|Nobody|We're)\b"
+)
+OPENED = frozenset(("imperative", "need", "question", "state", "situation", "modifier"))
 SEQUENCE_WORDS = frozenset(("then", "afterwards"))
+JOINERS = SEQUENCE_WORDS | {",", ";", "and"}  # words between two clauses
 KEEP_CASE = frozenset(("I", "TV", "CD"))
 DISCARD_REASONS = (
     "duplicate",
@@ -210,6 +365,7 @@ DISCARD_REASONS = (
 INDEFINITE_SHARE = 0.35  # share of single objects and put receptacles said with "a"/"an"
 OXFORD_SHARE = 0.3  # Type IV lists with a comma before "and"
 SHARED_SHARE = 0.2  # Type IV lists saying "the" once ("the book, mug and pen")
+FRAME_DRAWS = 720720  # a frame index is drawn below this (divisible by every length to 16)
 ROUNDS = 4  # batches of candidates tried before giving up on reaching n
 
 
@@ -268,6 +424,9 @@ class _Candidate:
     text: str | None = None
     choice: float = 0.0  # a uniform draw for the pattern's own choices (the state word)
     prep_choice: float = 0.0  # a uniform draw for the preposition variant
+    extra: float = 0.0  # a uniform draw for an adverb of a state word
+    obj: str = ""  # the (first) object's type
+    opener: float = 1.0  # a uniform draw for an opening word (:data:`OPENERS`)
 
 
 def expected_parse(spec: TaskSpec) -> ParsedInstruction:
@@ -423,7 +582,7 @@ class Paraphraser:
             for i in range(len(specs))
         ]
         results = [ParaphraseResult(spec) for spec in specs]
-        rngs = [_spec_rng(seed, spec) for spec in specs]
+        rngs = [_spec_rng(seed, spec, scene) for spec, scene in zip(specs, scenes, strict=True)]
         seen: list[set[str]] = [set() for _ in specs]
         for _round in range(ROUNDS):
             pending = [i for i, r in enumerate(results) if len(r) < n]
@@ -466,12 +625,16 @@ class Paraphraser:
         templates = templates_for(spec.task_type, spec.action)
         template = templates[int(rng.integers(len(templates)))]
         patterns = PATTERNS[spec.task_type]
+        if spec.action not in STATE_WORDS:  # put and throw have no state to say
+            patterns = tuple(p for p in patterns if p != "state")
         pattern = patterns[int(rng.integers(len(patterns)))]
         pronoun = bool(rng.random() < 0.5) and spec.task_type == "III" and pattern != "need"
         shift = bool(rng.random() < 0.5)
-        frame = int(rng.integers(120))
+        frame = int(rng.integers(FRAME_DRAWS))
         choice = float(rng.random())
         prep_choice = float(rng.random())
+        extra = float(rng.random())
+        opener = float(rng.random())
         subs: list[Substitution] = []
         values: dict[str, str] = {}
         if spec.task_type == "IV":  # the task's objects lie in its scene: name each one only
@@ -525,6 +688,9 @@ class Paraphraser:
             tuple(subs),
             choice=choice,
             prep_choice=prep_choice,
+            extra=extra,
+            obj=spec.objects[0],
+            opener=opener,
         )
 
     # realisation ----------------------------------------------------------------------------
@@ -541,11 +707,17 @@ class Paraphraser:
                 continue
             if cand.pattern == "situation":
                 cand.text = _situation(cand)
-                continue
-            try:
-                cand.text = self._convert(cand, docs[base])
-            except _Unanalysable:
-                cand.text = None
+            elif cand.pattern == "modifier":
+                cand.text = _modifier(cand)
+            else:
+                try:
+                    cand.text = self._convert(cand, docs[base])
+                except _Unanalysable:
+                    cand.text = None
+            if cand.text is not None and cand.opener < OPENER_SHARE and cand.pattern in OPENED:
+                cand.text = _open(
+                    cand.text, OPENERS[int(cand.opener / OPENER_SHARE * len(OPENERS))]
+                )
 
     @staticmethod
     def _tidy(cand: _Candidate) -> str:
@@ -584,11 +756,16 @@ class Paraphraser:
         }
         for verb, _action in verbs:
             _shift_particle(words, verb, particles, cand.shift)
+        adverbs = VERB_ADVERBS.get(verbs[0][1], ())
+        if cand.pattern != "state" and adverbs and cand.extra < ADVERB_SHARE:
+            _add_adverb(words, verbs[0][0], adverbs[int(cand.extra / ADVERB_SHARE * len(adverbs))])
         if cand.pattern == "imperative":
             return _sentence(words.text())
         if cand.pattern == "polite":
             frame = POLITE_FRAMES[cand.frame % len(POLITE_FRAMES)]
             said = _lower_first(words.text(strip_punct=True))
+            if "for me" in frame and said.endswith(" for me"):  # not "... for me for me"
+                said = said[: -len(" for me")]
             return _sentence(frame.format(s=said, S=_upper_first(said)))
         if cand.pattern == "state":
             return self._state(cand, verbs, mentions, words)
@@ -598,7 +775,7 @@ class Paraphraser:
                 raise _Unanalysable
             a, b = words.split_before(second)
             frame = FIRST_THEN_FRAMES[cand.frame % len(FIRST_THEN_FRAMES)]
-            a_text = _lower_first(a)
+            a_text = _lower_first(a.rstrip(".;,"))  # "Heat the bread. Then ..." of a template
             return _sentence(frame.format(a=a_text, A=_upper_first(a_text), b=b))
         raise EmtpError(f"unknown sentence pattern {cand.pattern!r}")
 
@@ -612,16 +789,21 @@ class Paraphraser:
         if states is None:  # put and throw have no state: say what is needed
             cand.pattern = "need"
             return self._need(cand, verbs, mentions)
+        frames = STATE_FRAMES_III if cand.template.task_type == "III" else STATE_FRAMES
+        frame = frames[cand.frame % len(frames)]
+        if "ake {np}" in frame:  # "make the mug clean", never "make the mug washed"
+            states = tuple(w for w in states if w[0] in ADJECTIVES) or states
         adjective = _weighted(states, cand.choice)
+        adverbs = STATE_ADVERBS.get(adjective, ())
+        if adverbs and cand.extra < ADVERB_SHARE:  # "nice and warm", "properly washed"
+            adjective = f"{adverbs[int(cand.extra / ADVERB_SHARE * len(adverbs))]} {adjective}"
         forms = _agreement(noun_phrase, plural)
         if cand.template.task_type == "III":
             second = verbs[-1][0]
             if len(verbs) < 2 or verbs[-1][1] != "put":
                 raise _Unanalysable
             _a, b = words.split_before(second)
-            frame = STATE_FRAMES_III[cand.frame % len(STATE_FRAMES_III)]
             return _sentence(frame.format(adj=adjective, b=b, **forms))
-        frame = STATE_FRAMES[cand.frame % len(STATE_FRAMES)]
         return _sentence(frame.format(adj=adjective, **forms))
 
     def _noun_phrase(self, cand: _Candidate, mentions: list) -> tuple[str, bool]:
@@ -634,7 +816,11 @@ class Paraphraser:
         if cand.template.task_type == "III":
             texts = texts[:1]
         texts = [_definite(t) for t in texts]  # "the tomato has to be", not "a tomato ..."
-        return " and ".join(texts), cand.template.task_type == "II"
+        phrase = " and ".join(texts)
+        nouns = [cand.values[k].split(" ", 1)[1] for k in ("object", "object2") if k in cand.values]
+        if not phrase.endswith(nouns[-1]) or not all(n in phrase for n in nouns):
+            raise _Unanalysable  # a name misparsed ("the watering" of "the watering can")
+        return phrase, cand.template.task_type == "II"
 
     def _need(self, cand: _Candidate, verbs: list[tuple], mentions: list) -> str:
         """ "I need {np} {participle phrase}": the object(s), then each action's participle
@@ -683,6 +869,10 @@ class _Words:
         self.items[first] = (span[0], text)
         self.pronouns.add(head.i)
 
+    def insert_after(self, index: int, text: str) -> None:
+        """A new word after the word of token ``index`` (its own index is negative)."""
+        self.items.insert(self._pos(index) + 1, (-len(self.items) - 1, text))
+
     def set(self, index: int, text: str) -> None:
         self.items[self._pos(index)] = (index, text)
 
@@ -701,7 +891,7 @@ class _Words:
         """The words before the clause of ``verb`` and the clause, without joiners."""
         pos = self._pos(verb.i)
         cut = pos
-        while cut > 0 and self.items[cut - 1][1].lower() in (",", ";", "and", "then"):
+        while cut > 0 and self.items[cut - 1][1].lower() in JOINERS:
             cut -= 1
         head = [w for _i, w in self.items[:cut]]
         tail = [w for _i, w in self.items[pos:] if w.lower() not in SEQUENCE_WORDS]
@@ -761,6 +951,28 @@ def _shift_particle(words: _Words, verb, particles: set[str], optional: bool) ->
         words.move_after(particle.i, words.last_index_of(obj))
 
 
+def _add_adverb(words: _Words, verb, adverb: str) -> None:
+    """Say ``adverb`` after the object of ``verb`` and its moved particle ("warm the bread
+    up a little"); nothing when the verb has no object in the parse."""
+    objects = [c for c in verb.children if c.dep_ == "dobj"]
+    objects += [c for p in verb.children if p.dep_ == "prt" for c in p.children if c.dep_ == "pobj"]
+    if not objects:
+        return
+    last = words.last_index_of(objects[0])
+    pos = words._pos(last)
+    if pos + 1 < len(words.items) and words.items[pos + 1][1].lower() in PARTICLE_WORDS:
+        last = words.items[pos + 1][0]
+    words.insert_after(last, adverb)
+
+
+def _open(text: str, opener: str) -> str:
+    """ "Okay, heat the bread." / "Hello! Heat the bread."; a sentence that opens with a
+    word of its own ("Oh no, ...", "Looks like ...") stays as it is."""
+    if OPENED_ALREADY.match(text):
+        return text
+    return f"{opener} {text if opener.endswith('!') else _lower_first(text)}"
+
+
 def _article(noun: str, indefinite: bool) -> str:
     """ "the bread", or "a counter" / "an apple" (mass nouns keep "the": "the trash")."""
     if not indefinite or noun.lower() in DEFINITE_ONLY:
@@ -796,6 +1008,29 @@ def _situation(cand: _Candidate) -> str:
     return f"{state} {_sentence(frame.format(r=request, R=_upper_first(request)))}"
 
 
+def _modifier(cand: _Candidate) -> str:
+    """ "Put a heated apple on the table.": the process said by a word before the object's
+    noun, then the put clause, built from the candidate's slot words."""
+    values = cand.values
+    action = cand.template.action
+    words = tuple((w, c) for w, c in MODIFIER_WORDS[action] if _modifier_fits(w, cand.obj))
+    word = _weighted(words, cand.choice)
+    det, _, noun = values["object"].partition(" ")
+    if noun.lower() not in DEFINITE_ONLY:  # "a heated apple", as ALFRED says; "the heated bread"
+        det = "an" if word[:1] in "aeiou" else "a"
+    put = values["put_verb"]
+    clause = f"{put} {det} {word} {noun} {values['prep']} {values['put_receptacle']}"
+    frame = MODIFIER_FRAMES[cand.frame % len(MODIFIER_FRAMES)]
+    cand.pronoun = False
+    return _sentence(frame.format(s=clause, S=_upper_first(clause)))
+
+
+def _modifier_fits(word: str, object_type: str) -> bool:
+    """Whether a modifier's verb fits the object ("cooked" only food)."""
+    verb = MODIFIER_VERBS.get(word)
+    return verb is None or verb_fits(verb, object_type)
+
+
 def _definite(noun_phrase: str) -> str:
     """ "a counter" -> "the counter"."""
     head, _, rest = noun_phrase.partition(" ")
@@ -811,6 +1046,8 @@ def _agreement(noun_phrase: str, plural: bool) -> dict[str, str]:
         "needs": "need" if plural else "needs",
         "has": "have" if plural else "has",
         "gets": "get" if plural else "gets",
+        "belongs": "belong" if plural else "belongs",
+        "it": "they" if plural else "it",
     }
 
 
@@ -827,7 +1064,8 @@ def _weighted(words: tuple[tuple[str, int], ...], u: float) -> str:
 
 def _lower_first(text: str) -> str:
     first = text.split(" ", 1)[0]
-    return text if first in KEEP_CASE else text[:1].lower() + text[1:]
+    keep = first in KEEP_CASE or first.startswith("I'")  # "I'd like", "I'm hoping"
+    return text if keep else text[:1].lower() + text[1:]
 
 
 def _upper_first(text: str) -> str:
@@ -840,10 +1078,15 @@ def _sentence(text: str) -> str:
     return text if text[-1:] in ".?!" else text + "."
 
 
-def _spec_rng(seed: int, spec: TaskSpec) -> np.random.Generator:
-    return make_rng(
-        seed, "paraphrase", spec.task_type, spec.action, spec.objects, spec.put_receptacle
-    )
+def _spec_rng(
+    seed: int, spec: TaskSpec, scene: frozenset[str] | None = None
+) -> np.random.Generator:
+    """A task's stream: (seed, task) and, given, its scene's types, so the same task in two
+    scenes (or at two mask levels) is said in different words."""
+    keys: tuple = (spec.task_type, spec.action, spec.objects, spec.put_receptacle)
+    if scene is not None:
+        keys += (tuple(sorted(scene)),)
+    return make_rng(seed, "paraphrase", *keys)
 
 
 _PARAPHRASERS: dict[tuple[int, str], tuple[KnowledgeBase, Paraphraser]] = {}

@@ -122,6 +122,9 @@ _PROCESS_I = (
     "Take {object} and {verb} it.",
     "Go get {object} and {verb} it.",
     "Locate {object}, then {verb} it.",
+    "Get {object} and {verb} it.",
+    "Fetch {object}, then {verb} it.",
+    "Go find {object} and {verb} it.",
 )
 _PLACE_I = (
     "{verb} {object}.",
@@ -131,6 +134,9 @@ _PLACE_I = (
     "Grab {object} and {verb} it.",
     "Take {object} and {verb} it.",
     "Locate {object}, then {verb} it.",
+    "Get {object} and {verb} it.",
+    "Fetch {object}, then {verb} it.",
+    "Go find {object} and {verb} it.",
 )
 _ANY_II = (
     "{verb} {object} and {object2}.",
@@ -139,6 +145,11 @@ _ANY_II = (
     "{verb} {object} and {verb} {object2}.",
     "Grab {object} and {object2} and {verb} them.",
     "Pick up {object} and {object2}, then {verb} them.",
+    "{verb} {object} as well as {object2}.",
+    "Get {object} and {object2}, then {verb} them.",
+    "Fetch {object} and {object2} and {verb} them.",
+    "Go get {object} and {object2} and {verb} them.",
+    "Find both {object} and {object2}, then {verb} them.",
 )
 _PROCESS_III = (
     "{verb} {object} and {put_verb} {object} {prep} {put_receptacle}.",
@@ -148,6 +159,12 @@ _PROCESS_III = (
     "Grab {object}, {verb} {object}, and {put_verb} {object} {prep} {put_receptacle}.",
     "Take {object}, {verb} {object}, then {put_verb} {object} {prep} {put_receptacle}.",
     "Find {object} and {verb} {object}; then {put_verb} {object} {prep} {put_receptacle}.",
+    "Get {object}, {verb} {object}, and {put_verb} {object} {prep} {put_receptacle}.",
+    "Go find {object}, {verb} {object} and {put_verb} {object} {prep} {put_receptacle}.",
+    "{verb} {object}. Then {put_verb} {object} {prep} {put_receptacle}.",
+    "{verb} {object} and afterwards {put_verb} {object} {prep} {put_receptacle}.",
+    "Go get {object}, {verb} {object}, then {put_verb} {object} {prep} {put_receptacle}.",
+    "Find {object}, {verb} {object} and {put_verb} {object} {prep} {put_receptacle}.",
 )
 
 _TIDY_IV = (
@@ -158,6 +175,9 @@ _TIDY_IV = (
     "Tidy up and {verb} {objects}.",
     "Find {objects} and {verb} them.",
     "Pick up {objects} and {verb} them.",
+    "Collect {objects} and {verb} them.",
+    "Get {objects} and {verb} them.",
+    "Straighten up: {verb} {objects}.",
 )
 
 

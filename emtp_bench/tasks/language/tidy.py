@@ -27,6 +27,8 @@ from emtp_bench.tasks.language.vocab import gerund, participle, split_phrase
 #: or statement sentence says the template's {verb} in its place.
 TEMPLATE_PHRASES = ("tidy up", "clean up")
 STATEMENT_FRAMES = ("{np} need {ing}.", "{np} need to be {ed}.", "{np} should be {ed}.")
+#: the verbs of a need frame ("{NP} {has} to be {vp}") agreeing with a list
+PLURAL = {"is": "are", "needs": "need", "has": "have", "gets": "get"}
 COLON_FRAME = "Please {s}."  # "Could you tidy up: put ..." reads badly
 
 
@@ -77,10 +79,11 @@ def tidy_sentence(
         s = imperative(text, values, shift).rstrip(".")
         if ":" in s:
             frame = COLON_FRAME
-        return frame.format(s=s[:1].lower() + s[1:])
+        return frame.format(s=s[:1].lower() + s[1:], S=s)
     phrase = tidy_phrase(text, values)
     if pattern == "need":
-        return frame.format(np=values["objects"], vp=participle(phrase))
+        np = values["objects"]
+        return frame.format(np=np, NP=np[:1].upper() + np[1:], vp=participle(phrase), **PLURAL)
     if pattern == "statement":
         np = values["objects"]
         sentence = frame.format(np=np, ing=gerund(phrase), ed=participle(phrase))
