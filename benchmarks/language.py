@@ -12,6 +12,11 @@ descriptions are reported whole, as the development part (three in four) and as 
 held-out quarter that ``tests/test_parser_alfred.py`` scores (every fourth description:
 never used to develop the parser).
 
+``--build DIR`` reports the instructions a build wrote (DIR is OUT/<recipe>: every split's
+task templates and paraphrases): diversity (whole and at ALFRED valid's size), the grammar
+check and whether every paraphrase parses back to its task, alone and with its scene's
+types; only ALFRED's valid descriptions are read (for the size and their diversity).
+
 ``--recipe`` generates the tasks of a recipe (its scenes, houses, KB and task sampler, with
 the build's paraphraser) without episodes or demonstrations, and reports their language:
 round-trip kept rate, whether every paraphrase parses back to its task, diversity (whole,
@@ -316,6 +321,61 @@ def matched(groups: list[list[str]], size: int, seed: int, name: str = "paraphra
     )
 
 
+def build_figures(directory: Path, examples: list) -> None:
+    """The language of a built dataset's tasks (templates and paraphrases)."""
+    import pandas as pd
+
+    from emtp_bench.pipeline.recipe import load_recipe
+    from emtp_bench.scenes.store import read_scenes
+    from emtp_bench.tasks.sampler import scene_types_after
+    from emtp_bench.tasks.spec import TaskSpec
+
+    cpu = time.process_time()
+    scenes = {s.scene_id: s for s in read_scenes(directory / "scenes.parquet")}
+    splits = sorted(p.parent.name for p in directory.glob("*/tasks.parquet"))
+    rows = pd.concat(
+        [pd.read_parquet(directory / s / "tasks.parquet") for s in splits], ignore_index=True
+    )
+    items = []
+    for r in rows.itertuples():
+        put = r.put_receptacle if isinstance(r.put_receptacle, str) else None
+        spec = TaskSpec(r.task_type, r.action, tuple(r.objects), r.receptacle, put)
+        types = scene_types_after(scenes[r.scene_id], frozenset(r.removed_objects))
+        items.extend((spec, types, text) for text in r.paraphrases)
+    parser = InstructionParser(KnowledgeBase.load(directory / "kb"))
+    texts = [t for _s, _c, t in items]
+    plain = parser.parse_many(texts)
+    grounded = parser.parse_many(texts, scene_types=[c for _s, c, _t in items])
+    back = sum(roundtrip_reason(s, p) is None for (s, _c, _t), p in zip(items, plain, strict=True))
+    back_g = sum(
+        roundtrip_reason(s, p) is None for (s, _c, _t), p in zip(items, grounded, strict=True)
+    )
+    print(f"\nBuild {directory} ({', '.join(splits)}): {len(rows)} tasks")
+    print(
+        f"  paraphrases parsed back to their task: {back}/{len(items)} "
+        f"(with scene types {back_g}/{len(items)})"
+    )
+    templates = [[r.instruction] for r in rows.itertuples()]
+    generated = [list(r.paraphrases) for r in rows.itertuples()]
+    both = [[r.instruction, *r.paraphrases] for r in rows.itertuples()]
+    human = group_texts(e for e in examples if e.split.startswith("valid"))
+    size = sum(len(v) for v in human.values())
+    print_diversity(
+        [
+            ("paraphrases", diversity(generated)),
+            ("templates + paraphrases", diversity(both)),
+            ("templates", diversity(templates)),
+            ("ALFRED valid task_desc", diversity(human)),
+        ]
+    )
+    seed = load_recipe(directory / "recipe.yaml").seed
+    matched(generated, size, seed)
+    matched(both, size, seed, "templates + paraphrases")
+    print_grammar("templates", [t for group in templates for t in group])
+    print_grammar("paraphrases", texts)
+    print(f"  {time.process_time() - cpu:.0f} CPU-s")
+
+
 def main() -> None:
     args = argparse.ArgumentParser(description=__doc__)
     args.add_argument("--alfred", required=True)
@@ -324,7 +384,13 @@ def main() -> None:
     args.add_argument("--seed", type=int, default=0)
     args.add_argument("--errors", type=int, default=0, help="print this many parse errors")
     args.add_argument("--recipe", default=None, help="also report a recipe's task language")
+    args.add_argument("--build", default=None, help="only report a built dataset's language")
     opts = args.parse_args()
+    if opts.build:
+        build_figures(
+            Path(opts.build), alfred_examples(opts.alfred, ["valid_seen", "valid_unseen"])
+        )
+        return
     splits = (
         ["train", "valid_seen", "valid_unseen"] if opts.splits == "all" else opts.splits.split(",")
     )

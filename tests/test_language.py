@@ -19,6 +19,7 @@ from emtp_bench.tasks.language.paraphrase import (
     MODIFIER_FRAMES,
     MODIFIER_WORDS,
     NEED_FRAMES,
+    OPENERS,
     PATTERNS,
     POLITE_FRAMES,
     QUESTION_FRAMES,
@@ -205,7 +206,8 @@ def _frame_pattern(frames, end: str = "") -> re.Pattern:
     """A regex matching a sentence of any of ``frames`` (each slot: one or more words),
     then ``end``."""
     parts = [re.sub(r"\\\{[A-Za-z]+\\\}", ".+", re.escape(f)) + end for f in frames]
-    return re.compile("|".join(f"(?:{p})" for p in parts), re.IGNORECASE)
+    opener = "|".join(re.escape(o) for o in OPENERS)  # an opening word may come first
+    return re.compile(f"(?:(?:{opener}) )?(?:" + "|".join(parts) + ")", re.IGNORECASE)
 
 
 def _sentence_frames() -> dict[str, re.Pattern]:

@@ -181,11 +181,9 @@ STATE_FRAMES = (
     "{NP} {has} to be {adj}.",
     "{NP} must be {adj}.",
     "Please make {np} {adj}.",
-    "Can you make sure {np} {is} {adj}?",
     "I need {np} to be {adj}.",
     "{NP} {is} supposed to be {adj}.",
     "Let's make {np} {adj}.",
-    "I'd prefer {np} {adj}.",
 )
 STATE_FRAMES_III = (
     "Make sure {np} {is} {adj}, then {b}.",
@@ -816,7 +814,7 @@ class Paraphraser:
         if cand.template.task_type == "III":
             texts = texts[:1]
         texts = [_definite(t) for t in texts]  # "the tomato has to be", not "a tomato ..."
-        phrase = " and ".join(texts)
+        phrase = " and ".join(texts).replace(" as well as ", " and ")  # "the pot and ... are"
         nouns = [cand.values[k].split(" ", 1)[1] for k in ("object", "object2") if k in cand.values]
         if not phrase.endswith(nouns[-1]) or not all(n in phrase for n in nouns):
             raise _Unanalysable  # a name misparsed ("the watering" of "the watering can")
