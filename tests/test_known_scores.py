@@ -35,6 +35,13 @@ add a line here with the new values and why.
    left an agent idle (default: plans using every agent 73.9% -> 89.1% of 624), and the
    manifest's provenance gains `team_quota`. Types I-III are byte-identical and the tiny
    recipe has no Type IV: constants unchanged, (0.2, 0.020993, 0.3, 4534).
+9. Paraphrases say more (docs/language.md, "Paraphrases"): new sentence patterns and frames,
+   adverbs and openers, more templates, and a task's paraphrase stream keyed by its scene's
+   types as well as the task, so the same task in two scenes or at two mask levels is said
+   in other words. Every paraphrase of the default and paper builds changes (templates do
+   not); episodes and demonstrations do not, the tiny recipe writes no paraphrases and the
+   random submission never reads instructions: constants unchanged, (0.2, 0.020993, 0.3,
+   4534).
 """
 
 from __future__ import annotations

@@ -28,6 +28,7 @@ from emtp_bench.tasks.language.paraphrase import Paraphraser
         ("Wash the mug and.", "dangling_conjunction"),
         ("Put a heated bread on the table.", "mass_article"),
         ("Throw a trash away.", "mass_article"),
+        ("Put a cold lettuce in the sink.", "mass_article"),
     ],
 )
 def test_each_rule_finds_its_fault(text, rule):
@@ -46,6 +47,7 @@ def test_each_rule_finds_its_fault(text, rule):
         "Could you rinse the mug, please?",
         "Put the heated bread on the table.",
         "Put a soap bottle away.",
+        "Place a soap container on a counter.",
         "Wash the mug. Afterwards, put it in the cabinet.",
         "Step one: heat the bread. Step two: put it on the counter.",
         "Heat it and then put it on the counter.",

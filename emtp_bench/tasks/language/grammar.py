@@ -31,7 +31,10 @@ from emtp_bench.tasks.language.vocab import DEFINITE_ONLY
 
 PARTICLES = "away|up|down|off|out|back"
 #: nouns after a mass noun that make it a compound naming a count thing ("a soap bottle")
-COMPOUND_HEADS = "bottle|bar|dispenser|shaker|can|bin|bag|knife|loaf|slice|glass|head|box"
+COMPOUND_HEADS = "|".join(
+    """bottle bar dispenser container holder dish shaker can bin bag knife loaf slice glass
+    head box""".split()
+)
 SINGULAR_VERBS = "is|has|needs|gets|was"
 _VOWEL_SOUND = re.compile(r"\ba ([aeiou]\w*)", re.IGNORECASE)
 _CONSONANT_SOUND = re.compile(r"\ban ([b-df-hj-np-tv-z]\w*)", re.IGNORECASE)

@@ -12,9 +12,12 @@ For one :class:`~emtp_bench.tasks.spec.TaskSpec` a candidate is drawn (all draws
    noun must name no other type present (:class:`~.naming.NameTable`: "the towel" becomes
    "the hand towel" where a Towel lies too);
 3. a sentence pattern: ``imperative`` ("Heat the bread."), ``polite`` ("Could you heat
-   the bread?"), ``need`` ("I need the bread heated.") and, for Type III,
-   ``first_then`` ("First heat the bread, then put it on the counter."); for Type IV,
-   ``statement`` ("The book, the mug and the pen need putting away.").
+   the bread?"), ``need`` ("I need the bread heated."), ``question`` ("Can the bread be
+   heated?"), ``state`` ("The bread should be warm."), ``situation`` ("The bread is cold.
+   Heat it.") and, for Type III, ``first_then`` ("First heat the bread, then put it on the
+   counter.") and ``modifier`` ("Put the heated bread on the counter."); for Type IV,
+   ``statement`` ("The book, the mug and the pen need putting away."). Some sentences take
+   an adverb ("nice and warm", "wash the mug well") or an opening word ("Okay, ...").
 
 The filled template is parsed with spaCy and the pattern is applied to the parse: the
 action verbs, their particles, objects and destination phrases are located in the tree;
