@@ -32,7 +32,7 @@ add a line here with the new values and why.
 8. Team quota for Type IV (episodes/build.py, TEAM_DRAWS): a tidy-up episode whose expert
    plan leaves an agent idle redraws its start poses (up to 4 draws, from a stream of its
    own), so Type IV episodes of the default and paper builds change where the first draw
-   left an agent idle (default: plans using every agent 73.9% -> 89.1% of 624), and the
+   left an agent idle (default: plans using every agent 74.2% -> 89.1% of 624), and the
    manifest's provenance gains `team_quota`. Types I-III are byte-identical and the tiny
    recipe has no Type IV: constants unchanged, (0.2, 0.020993, 0.3, 4534).
 9. Paraphrases say more (docs/language.md, "Paraphrases"): new sentence patterns and frames,
