@@ -90,7 +90,20 @@ def open_jobs(
     task: TaskModel, knowledge: Knowledge, slots: Slots, me: int | None = None
 ) -> tuple[list[Job], list[ChainStatus]]:
     """The unfinished jobs in ``knowledge`` and every chain's status (as seen by ``me``)
-    when the implicit slots take ``slots``."""
+    when the implicit slots take ``slots`` (kept in the knowledge's memo until it changes;
+    callers must not modify the lists)."""
+    memo = knowledge.memo()
+    key = ("jobs", slots, me)  # one task per knowledge
+    found = memo.get(key)
+    if found is None:
+        found = _open_jobs(task, knowledge, slots, me)
+        memo[key] = found
+    return found
+
+
+def _open_jobs(
+    task: TaskModel, knowledge: Knowledge, slots: Slots, me: int | None
+) -> tuple[list[Job], list[ChainStatus]]:
     statuses = [
         chain_status(task, c, knowledge, chain_receptacles(task, slots, c), me)
         for c in range(len(task.objects))

@@ -64,6 +64,25 @@ from reference_agents.perception import Perception
 from reference_agents.prior import InstanceTable, MapPrior
 
 
+class TeamState:
+    """What the controllers of one team hold together: with communication the common
+    knowledge (built from messages only, the same for every agent at every step, so the
+    first agent to act in a step folds that step's messages in) and the allocations
+    computed on it in the current step, keyed by everything else they depend on."""
+
+    def __init__(self, common: Knowledge | None):
+        self.common = common
+        self._step = -1
+        self._allocations: dict[tuple, tuple[dict[int, str | None], Any]] = {}
+
+    def allocations(self, step: int) -> dict[tuple, tuple[dict[int, str | None], Any]]:
+        """The allocations made on the common knowledge at ``step`` (emptied each step)."""
+        if step != self._step:
+            self._allocations = {}
+            self._step = step
+        return self._allocations
+
+
 @dataclass(frozen=True)
 class Setup:
     """What the agents of one episode share before step 0."""
@@ -83,6 +102,7 @@ class Setup:
     revealed: tuple[str, ...] = ()  # types whose instances oracle allocations know
     stage_fields: StageFields | None = None  # the oracles' cost fields, shared by the team
     oracle_slots: Slots = ()  # Oracle-TD's accepted set per implicit slot (empty otherwise)
+    team: TeamState | None = None  # shared by the team's controllers (one per agent if None)
 
 
 class AgentController:
@@ -98,7 +118,12 @@ class AgentController:
         self.task = setup.task
         self.comm = setup.communication
         self.private = Knowledge(setup.prior, setup.table, setup.starts)
-        self.common = Knowledge(setup.prior, setup.table, setup.starts) if self.comm else None
+        team = setup.team
+        if team is None or (self.comm and team.common is None):
+            common = Knowledge(setup.prior, setup.table, setup.starts) if self.comm else None
+            team = TeamState(common)
+        self.team = team
+        self.common = team.common if self.comm else None
         for k in (self.private, self.common):
             if k is not None:
                 for a in range(len(setup.starts)):
@@ -219,7 +244,8 @@ class AgentController:
         return self.explorer.explore(state, step) or self._idle(state, step)
 
     def _allocate(self, step: int) -> str | None:
-        view = self.common if (self.comm and step >= 1) else self.private
+        shared = self.comm and step >= 1  # on the common knowledge: the team's allocation
+        view = self.common if shared else self.private
         slots = self.decomposer.slots(view)
         jobs, _ = open_jobs(self.task, view, slots)
         agents = [a for a in self.setup.active if not view.agent_stopped[a] or a == self.i]
@@ -227,12 +253,24 @@ class AgentController:
         if not self.comm:
             current[self.i] = self.job
         allocator = self.allocator
-        freeze = allocator.is_fixed and allocator.fixed is None and step >= self.fix_step
-        if allocator.is_fixed and allocator.fixed is None and not freeze:
+        unfixed = allocator.fixed is None
+        freeze = allocator.is_fixed and unfixed and step >= self.fix_step
+        key = (tuple(agents), tuple(current.items()), freeze)
+        memo = self.team.allocations(step) if shared and unfixed else None
+        if memo is not None and key in memo:
+            assignment, fixed = memo[key]
+            if fixed is not None:
+                allocator.fixed = {a: list(queue) for a, queue in fixed.items()}
+            return assignment.get(self.i)
+        if allocator.is_fixed and unfixed and not freeze:
             allocator = Allocator(self.allocator.kind, self.allocator.seed)  # provisional
         assignment = allocator.assign(
             self.task, view, jobs, agents, step, current, freeze, slots, self.fields
         )
+        if memo is not None:
+            fixed = self.allocator.fixed
+            frozen = None if fixed is None else {a: list(q) for a, q in fixed.items()}
+            memo[key] = (assignment, frozen)
         return assignment.get(self.i)
 
     def _idle(self, state: int, step: int, exhausted: bool = True) -> Action:
@@ -360,7 +398,7 @@ class AgentController:
             if code == PICKUP:
                 k.mark_gone(x)
             else:
-                k.unusable.add(x)
+                k.mark_unusable(x)
         pool = [x for x in pool if x not in here]
         goals = self._goals(pool)
         if not goals.size:

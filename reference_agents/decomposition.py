@@ -214,8 +214,15 @@ class Decomposer:
         return (1, rank)
 
     def slots(self, knowledge: Knowledge) -> Slots:
-        """The receptacle types every slot may use now (see :meth:`receptacles`)."""
-        return tuple(self.receptacles(knowledge, s) for s in range(self.task.n_slots))
+        """The receptacle types every slot may use now (see :meth:`receptacles`); kept in
+        the knowledge's memo until it changes."""
+        memo = knowledge.memo()
+        key = ("slots", self.kind)  # one task and oracle per knowledge
+        slots = memo.get(key)
+        if slots is None:
+            slots = tuple(self.receptacles(knowledge, s) for s in range(self.task.n_slots))
+            memo[key] = slots
+        return slots
 
     def receptacles(self, knowledge: Knowledge, slot: int = 0) -> tuple[str, ...]:
         """The receptacle types slot ``slot`` may use now: Oracle-TD's accepted set (minus
@@ -243,8 +250,14 @@ class Decomposer:
         return keyed[0][1]
 
     def final(self, knowledge: Knowledge) -> bool:
-        """True when no slot's choice can change any more."""
-        return all(self._final(knowledge, s) for s in range(self.task.n_slots))
+        """True when no slot's choice can change any more (memoised like :meth:`slots`)."""
+        memo = knowledge.memo()
+        key = ("final", self.kind)
+        done = memo.get(key)
+        if done is None:
+            done = all(self._final(knowledge, s) for s in range(self.task.n_slots))
+            memo[key] = done
+        return done
 
     def _final(self, knowledge: Knowledge, slot: int) -> bool:
         if self.kind != "dtd":

@@ -13,7 +13,13 @@ A :class:`Knowledge` holds
 
 An agent keeps one private Knowledge (everything it knows) and, with communication, a
 common one built only from messages, which is identical for every agent at a given step
-and therefore gives every agent the same allocation.
+and therefore gives every agent the same allocation (the team holds it once, and the first
+agent to act in a step folds that step's messages in).
+
+``rev`` counts the changes to what is known about objects (sightings, events, instances
+gone, unusable or failed); together with :meth:`Knowledge.map_explored` it keys
+:meth:`Knowledge.memo`, where the decomposition and the job list keep what they derived
+from this knowledge until it changes.
 
 Oracle allocations start from a revealed map (:meth:`Knowledge.reveal`): every instance of
 the task's types is known from step 0 at its true place, and a revealed type with no
@@ -61,6 +67,13 @@ class Knowledge:
         self.clock = 0
         self.complete: frozenset[str] = frozenset()  # types whose every instance is known
         self._unexplored: int | None = None
+        self._looked: set[int] = set()  # poses whose cells are all explored
+        self.rev = 0  # bumped on every change to what is known about objects
+        self.messages_step = -1  # the last step whose messages were folded in
+        self._memo: dict = {}
+        self._memo_key: tuple[int, bool] = (-1, False)
+        self._knows: dict[str, bool] = {}
+        self._knows_rev = -1
 
     def reveal(self, types: Iterable[str]) -> None:
         """Know every instance of ``types`` where the episode starts it (the oracle's map)."""
@@ -69,10 +82,23 @@ class Knowledge:
             for k in self.table.by_type.get(t, ()):
                 self.see(k, -1)
         self.complete = self.complete | types
+        self.rev += 1
+
+    def memo(self) -> dict:
+        """A cache for values derived from this knowledge, emptied whenever ``rev`` or
+        :meth:`map_explored` changes."""
+        key = (self.rev, self.map_explored())
+        if key != self._memo_key:
+            self._memo = {}
+            self._memo_key = key
+        return self._memo
 
     # perception --------------------------------------------------------------------------
     def look(self, state: int) -> None:
         """Mark what is seen from pose ``state`` as explored."""
+        if state in self._looked:
+            return
+        self._looked.add(state)
         idx = self.prior.seen_from(state)
         if idx.size and not self.explored[idx].all():
             self.explored[idx] = True
@@ -80,17 +106,31 @@ class Knowledge:
 
     def see(self, k: int, step: int) -> bool:
         """Record instance ``k`` as seen; True if it is new."""
-        self.gone.discard(k)
+        if k in self.gone:
+            self.gone.discard(k)
+            self.rev += 1
         if k in self.seen:
             return False
         self.seen[k] = step
         self.seen_types.setdefault(self.table.types[k], []).append(k)
+        self.rev += 1
         return True
 
     def mark_gone(self, k: int) -> None:
         if k not in self.holder:
             self.gone.add(k)
             self.placed.pop(k, None)
+            self.rev += 1
+
+    def mark_unusable(self, k: int) -> None:
+        """Receptacle (or object) ``k`` cannot be used where it is believed to be."""
+        self.unusable.add(k)
+        self.rev += 1
+
+    def mark_failed(self, code: int, object_type: str, receptacle_type: str) -> None:
+        """Action ``code`` on ``object_type`` failed on a ``receptacle_type``."""
+        self.failed.add((code, object_type, receptacle_type))
+        self.rev += 1
 
     # events ------------------------------------------------------------------------------
     def tick(self) -> int:
@@ -101,6 +141,7 @@ class Knowledge:
         """A successful interaction by ``agent``: ``obj`` is what it acted on or held,
         ``target`` the receptacle (-1 for a pickup). A receptacle that is moved is usable
         again where it goes (a Box taken away while an agent tried to put into it)."""
+        self.rev += 1
         if code in (PICKUP, PUT):
             self.unusable.discard(obj)
         if code == PICKUP:
@@ -189,10 +230,18 @@ class Knowledge:
         return rtype not in self.complete and not self.map_explored()
 
     def knows_type(self, rtype: str) -> bool:
-        return any(
-            self.table.receptacle[k] and self.table.poses[k].size and k not in self.unusable
-            for k in self.seen_types.get(rtype, ())
-        )
+        """Whether a usable-looking receptacle instance of ``rtype`` is known."""
+        if self._knows_rev != self.rev:
+            self._knows = {}
+            self._knows_rev = self.rev
+        known = self._knows.get(rtype)
+        if known is None:
+            known = any(
+                self.table.receptacle[k] and self.table.poses[k].size and k not in self.unusable
+                for k in self.seen_types.get(rtype, ())
+            )
+            self._knows[rtype] = known
+        return known
 
 
 _EMPTY = np.zeros(0, dtype=np.int64)

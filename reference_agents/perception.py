@@ -82,9 +82,9 @@ class Perception:
             if self.comm:
                 self.outbox.gone.append(a.target)
         elif result in ("not_accepted", "wrong_appliance") and held_before >= 0:
-            k.failed.add((a.code, self.table.types[held_before], self.table.types[a.target]))
+            k.mark_failed(a.code, self.table.types[held_before], self.table.types[a.target])
         else:
-            k.unusable.add(a.target)
+            k.mark_unusable(a.target)
 
     def perceive(self, obs: dict[str, Any], state: int, held: int, step: int) -> None:
         """Fold the observation at ``state`` into the private knowledge."""
@@ -125,7 +125,12 @@ class Perception:
             bodies[self.i] = self.pending_own
             self.pending_own = None
         keep = self.task.tidy
+        common = self.common
+        fold = common is not None and common.messages_step != step  # once per step
         for sender in sorted(bodies):
             if sender != self.i:
                 apply(self.private, sender, bodies[sender], step, keep_puts=keep)
-            apply(self.common, sender, bodies[sender], step, keep_puts=keep)
+            if fold:
+                apply(common, sender, bodies[sender], step, keep_puts=keep)
+        if common is not None:
+            common.messages_step = step

@@ -1,14 +1,21 @@
-"""Run a policy on a split's episodes through the PettingZoo environment and write a
-submission (JSONL, one line per episode, sorted by episode id, byte-identical across runs
-and worker counts). Episodes come from :class:`emtp_bench.policy.SplitEpisodes` and are
-rolled out by :func:`emtp_bench.policy.run_episode`."""
+"""Run policies on a split's episodes through the PettingZoo environment and write one
+submission per agent (JSONL, one line per episode, sorted by episode id, byte-identical
+across runs and worker counts). Episodes come from :class:`emtp_bench.policy.SplitEpisodes`
+and are rolled out by :func:`emtp_bench.policy.run_episode`.
+
+Several agents run episode by episode: a job is a group of episodes of one world (scene,
+removed instances and scattered moves), and the worker that takes it runs every agent on
+each of them in turn, so the compiled world, its visibility tables, the map prior and the
+parsed instruction are built once for all the agents (:mod:`reference_agents.team`). Lines
+come back in job order and are spooled to one file per agent; each submission is then
+written in episode id order and validated."""
 
 from __future__ import annotations
 
 import contextlib
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +27,8 @@ from emtp_bench.scoring.submission import validate
 from reference_agents.registry import parse_agent
 from reference_agents.team import OracleNeedsAnswersError, make_policy
 
+CHUNK = 6  # episodes of one world per job
+
 # workers -------------------------------------------------------------------------------------
 _WORKER: dict[str, Any] = {}
 
@@ -29,17 +38,33 @@ def _init_worker(split_dir: str, reader: str, answers: str | None = None) -> Non
     _WORKER["reader"] = reader
 
 
-def _run_chunk(task: tuple[str, Sequence[str]]) -> list[tuple[str, str]]:
-    agent, episode_ids = task
+#: one job's result: per agent, its (episode id, line) pairs and the seconds they took
+#: (wall clock and the worker's CPU)
+JobResult = list[tuple[str, list[tuple[str, str]], float, float]]
+
+
+def run_job(task: tuple[Sequence[str], Sequence[str]]) -> JobResult:
+    """Run every agent of ``task = (agents, episode_ids)`` on each episode in turn, in the
+    worker's split (:func:`_init_worker`)."""
+    agents, episode_ids = task
     episodes: SplitEpisodes = _WORKER["episodes"]
-    out = []
+    reader = _WORKER["reader"]
+    lines: dict[str, list[tuple[str, str]]] = {agent: [] for agent in agents}
+    seconds = dict.fromkeys(agents, 0.0)
+    cpu = dict.fromkeys(agents, 0.0)
     for episode_id in episode_ids:
-        policy = make_policy(agent, reader=_WORKER["reader"])
-        out.append((episode_id, submission_text(run_episode(episodes.context(episode_id), policy))))
-    return out
+        context = episodes.context(episode_id)
+        for agent in agents:
+            start, start_cpu = time.perf_counter(), time.process_time()
+            policy = make_policy(agent, reader=reader)
+            text = submission_text(run_episode(context, policy))
+            lines[agent].append((episode_id, text))
+            seconds[agent] += time.perf_counter() - start
+            cpu[agent] += time.process_time() - start_cpu
+    return [(agent, lines[agent], seconds[agent], cpu[agent]) for agent in agents]
 
 
-def _chunks(episodes: SplitEpisodes, ids: Sequence[str], size: int = 6) -> list[list[str]]:
+def _chunks(episodes: SplitEpisodes, ids: Sequence[str], size: int = CHUNK) -> list[list[str]]:
     """Episodes grouped by world (scene, removed instances and scattered moves), at most
     ``size`` per chunk."""
     groups: dict[tuple, list[str]] = {}
@@ -56,10 +81,15 @@ def _chunks(episodes: SplitEpisodes, ids: Sequence[str], size: int = 6) -> list[
 
 @dataclass(frozen=True)
 class RunSummary:
+    """One agent's run: ``seconds`` is the time its rollouts took and ``cpu_seconds`` the
+    CPU time of the processes that ran them (each summed over workers; the first rollouts
+    on a world also build what every agent then shares)."""
+
     agent: str
     episodes: int
     seconds: float
     out: Path
+    cpu_seconds: float = 0.0
 
     @property
     def episodes_per_second(self) -> float:
@@ -83,6 +113,9 @@ def run_split(
     )[0]
 
 
+Mapper = Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]
+
+
 def run_many(
     split_dir: Path | str,
     runs: Sequence[tuple[str, Path | str]],
@@ -94,51 +127,117 @@ def run_many(
     report: Callable[[RunSummary], None] | None = None,
     answers: Path | str | None = None,
 ) -> list[RunSummary]:
-    """Run each ``(agent, out)`` of ``runs`` in turn, sharing one pool of ``workers``
-    processes; each submission is validated before the next agent starts. On a public
-    split, ``answers`` (the release's private key) is what Oracle-TD agents need."""
+    """Run every ``(agent, out)`` of ``runs`` on the split's episodes, all agents of a
+    group of episodes in one job (see the module docstring), on ``workers`` processes;
+    every submission is validated. On a public split, ``answers`` (the release's private
+    key) is what Oracle-TD agents need."""
+    episodes, ids = _prepare(split_dir, runs, workers, limit, reader, episode_ids, answers)
+    with contextlib.ExitStack() as stack:
+        if workers > 1:  # workers ignore Ctrl-C; on any error the pool is terminated
+            initargs = (str(split_dir), reader, None if answers is None else str(answers))
+            pool = stack.enter_context(worker_pool(workers, "spawn", _init_worker, initargs))
+            mapper: Mapper = pool.imap
+        else:
+            _WORKER.update(episodes=episodes, reader=reader)
+            mapper = map
+        return run_jobs(episodes, ids, runs, mapper, progress, report)
+
+
+def _prepare(
+    split_dir: Path | str,
+    runs: Sequence[tuple[str, Path | str]],
+    workers: int,
+    limit: int | None,
+    reader: str,
+    episode_ids: Sequence[str] | None,
+    answers: Path | str | None,
+) -> tuple[SplitEpisodes, list[str]]:
+    """The split's episodes and the ids to run, after checking the arguments."""
     for agent, _ in runs:
         make_policy(agent, reader=reader)  # fail early on a bad name
     if int(workers) < 1:
         raise EmtpError(f"workers must be a positive number of processes, got {workers!r}")
     if limit is not None and int(limit) < 1:
         raise EmtpError(f"limit must be a positive number of episodes, got {limit!r}")
-    split_dir = Path(split_dir)
-    episodes = SplitEpisodes(split_dir, answers)
+    agents = [agent for agent, _ in runs]
+    if len(set(agents)) != len(agents):
+        raise EmtpError(f"an agent is listed twice: {', '.join(agents)}")
+    episodes = SplitEpisodes(Path(split_dir), answers)
     if episodes.split.public and episodes.split.answers is None:
-        for agent, _ in runs:
+        for agent in agents:
             if parse_agent(agent).decomposition == "oracle" and parse_agent(agent).kind != "random":
                 first = episodes.episode_ids[0] if episodes.episode_ids else "-"
                 raise OracleNeedsAnswersError(agent, first)
     ids = list(episode_ids) if episode_ids is not None else episodes.episode_ids
     if limit is not None:
         ids = ids[:limit]
-    chunks = _chunks(episodes, ids)
-    summaries = []
+    return episodes, ids
+
+
+def run_jobs(
+    episodes: SplitEpisodes,
+    ids: Sequence[str],
+    runs: Sequence[tuple[str, Path | str]],
+    mapper: Mapper,
+    progress: bool = True,
+    report: Callable[[RunSummary], None] | None = None,
+) -> list[RunSummary]:
+    """Map :func:`run_job` over the episode groups of ``ids`` with ``mapper`` (an ordered
+    map: the built-in one, a pool's ``imap``), spool each agent's lines, then write and
+    validate every submission."""
+    agents = [agent for agent, _ in runs]
+    outs = {agent: Path(out) for agent, out in runs}
+    tasks = [(agents, chunk) for chunk in _chunks(episodes, ids)]
+    seconds = dict.fromkeys(agents, 0.0)
+    cpu = dict.fromkeys(agents, 0.0)
+    order: dict[str, list[str]] = {agent: [] for agent in agents}
+    label = agents[0] if len(agents) == 1 else f"{len(agents)} agents"
     with contextlib.ExitStack() as stack:
-        pool = None
-        if workers > 1:  # workers ignore Ctrl-C; on any error the pool is terminated
-            initargs = (str(split_dir), reader, None if answers is None else str(answers))
-            pool = stack.enter_context(worker_pool(workers, "spawn", _init_worker, initargs))
-        else:
-            _WORKER.update(episodes=episodes, reader=reader)
-        for agent, out in runs:
-            out = Path(out)
-            lines: dict[str, str] = {}
-            start = time.perf_counter()
-            with _progress_bar(progress, agent, len(ids)) as advance:
-                tasks = [(agent, chunk) for chunk in chunks]
-                results = pool.imap(_run_chunk, tasks) if pool else map(_run_chunk, tasks)
-                for result in results:
-                    lines.update(result)
-                    advance(len(result))
-            seconds = time.perf_counter() - start
-            write_submission(out, lines, episodes)
-            summary = RunSummary(agent, len(ids), seconds, out)
+        spools = {}
+        for agent in agents:
+            outs[agent].parent.mkdir(parents=True, exist_ok=True)
+            path = outs[agent].with_name(outs[agent].name + f".spool{os.getpid()}")
+            spools[agent] = stack.enter_context(_Spool(path))
+        with _progress_bar(progress, label, len(ids) * len(agents)) as advance:
+            for result in mapper(run_job, tasks):
+                for agent, pairs, took, took_cpu in result:
+                    seconds[agent] += took
+                    cpu[agent] += took_cpu
+                    order[agent] += [episode_id for episode_id, _ in pairs]
+                    spools[agent].write("".join(text for _, text in pairs))
+                    advance(len(pairs))
+        summaries = []
+        for agent in agents:
+            lines = dict(zip(order[agent], spools[agent].lines(), strict=True))
+            write_submission(outs[agent], lines, episodes)
+            summary = RunSummary(agent, len(ids), seconds[agent], outs[agent], cpu[agent])
             summaries.append(summary)
             if report is not None:
                 report(summary)
     return summaries
+
+
+class _Spool:
+    """An append-only temporary file of submission lines, removed on leaving."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.handle = open(path, "w+", encoding="ascii", newline="\n")  # noqa: SIM115
+
+    def __enter__(self) -> _Spool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.handle.close()
+        self.path.unlink(missing_ok=True)
+
+    def write(self, text: str) -> None:
+        self.handle.write(text)
+
+    def lines(self) -> list[str]:
+        self.handle.flush()
+        self.handle.seek(0)
+        return self.handle.readlines()
 
 
 def write_submission(out: Path, lines: dict[str, str], episodes: SplitEpisodes) -> None:

@@ -19,10 +19,11 @@ import numpy as np
 
 from emtp_bench import EmtpError
 from emtp_bench.policy import EpisodeContext, Policy
-from reference_agents.controller import AgentController, Setup
+from reference_agents.controller import AgentController, Setup, TeamState
 from reference_agents.costs import StageFields
 from reference_agents.decomposition import TaskModel, goal_slots, task_model
 from reference_agents.instruction import ParsedTask, parse_instruction
+from reference_agents.knowledge import Knowledge
 from reference_agents.prior import instances_of, prior_of
 from reference_agents.registry import AgentConfig, parse_agent
 
@@ -60,8 +61,9 @@ class OracleNeedsAnswersError(EmtpError):
 class PlannerTeam:
     """The heuristic planners (any decomposition x allocation x communication)."""
 
-    def __init__(self, config: AgentConfig, reader: str = "auto"):
+    def __init__(self, config: AgentConfig, reader: str = "auto", shared: bool = True):
         self.config = config
+        self.shared = shared  # one common knowledge and allocation per team (else per agent)
         self.name = config.name
         self.communication = config.communication
         self.reader = reader
@@ -87,10 +89,13 @@ class PlannerTeam:
         slots = goal_slots(spec.goal, world.rules, task) if oracle_td else ()
         accepted = tuple(dict.fromkeys(r for slot in slots for r in slot))
         oracle_ta = self.config.allocation.startswith("oracle")
+        prior = prior_of(world)
+        table = instances_of(world)
+        common = Knowledge(prior, table, starts) if self.communication and self.shared else None
         setup = Setup(
             world=world,
-            prior=prior_of(world),
-            table=instances_of(world),
+            prior=prior,
+            table=table,
             task=task,
             starts=starts,
             active=active,
@@ -103,6 +108,7 @@ class PlannerTeam:
             revealed=revealed_types(task, accepted) if oracle_ta else (),
             stage_fields=stage_fields_of(world) if oracle_ta else None,
             oracle_slots=slots,
+            team=TeamState(common) if self.shared else None,
         )
         self.controllers = [AgentController(a, setup, env) for a in range(spec.n_agents)]
         self.names = list(env.possible_agents)
@@ -157,12 +163,14 @@ class RandomActions:
         return actions, {}
 
 
-def make_policy(name: str, reader: str = "auto") -> Policy:
-    """A fresh policy for an agent name (see :mod:`reference_agents.registry`)."""
+def make_policy(name: str, reader: str = "auto", shared: bool = True) -> Policy:
+    """A fresh policy for an agent name (see :mod:`reference_agents.registry`);
+    ``shared=False`` gives every planner its own common knowledge and allocations (the
+    plain definition the shared team must equal)."""
     config = parse_agent(name)
     if config.kind == "random":
         return RandomActions(config.name)
-    return PlannerTeam(config, reader=reader)
+    return PlannerTeam(config, reader=reader, shared=shared)
 
 
 __all__ = ["OracleNeedsAnswersError", "PlannerTeam", "RandomActions", "make_policy"]

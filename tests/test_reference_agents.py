@@ -14,7 +14,7 @@ from click.testing import CliRunner
 
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import load_recipe
-from emtp_bench.policy import SplitEpisodes
+from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
 from emtp_bench.scoring.score import score
 from emtp_bench.testing import AgentCheckError, check_agent
 from reference_agents.cli import cli
@@ -22,7 +22,7 @@ from reference_agents.instruction import parse_rules
 from reference_agents.messages import MESSAGE_LIMIT, Outbox
 from reference_agents.orderings import CLAIMS, orderings_table, tally
 from reference_agents.registry import LISTED, UnknownAgentError, parse_agent
-from reference_agents.runner import run_split
+from reference_agents.runner import run_many, run_split
 from reference_agents.team import make_policy
 
 REPO = Path(__file__).resolve().parents[1]
@@ -74,6 +74,32 @@ def test_worker_count_does_not_change_the_submission(tiny: Path, tmp_path: Path)
     one = run_split(tiny, "dtd-dta", tmp_path / "w1.jsonl", workers=1, progress=False)
     two = run_split(tiny, "dtd-dta", tmp_path / "w2.jsonl", workers=2, progress=False)
     assert one.out.read_bytes() == two.out.read_bytes()
+
+
+def test_suite_equals_each_agent_run_alone(tiny: Path, tmp_path: Path) -> None:
+    """The suite runs all agents of a group of episodes in one job, on teams sharing their
+    common knowledge and allocations; each submission equals the agent's episodes rolled
+    out one by one with unshared teams."""
+    names = [
+        "random",
+        "dtd-dta",
+        "dtd-fta",
+        "dtd-init",
+        "ftd-random",
+        "oracle-oracle_dta",
+        "oracle-oracle_fta",
+        "dtd-dta-nocomm",
+        "single-oracle",
+    ]
+    runs = [(name, tmp_path / f"{name}.jsonl") for name in names]
+    run_many(tiny, runs, workers=2, progress=False)
+    episodes = SplitEpisodes(tiny)
+    for name, out in runs:
+        alone = "".join(
+            submission_text(run_episode(episodes.context(e), make_policy(name, shared=False)))
+            for e in episodes.episode_ids
+        )
+        assert out.read_text() == alone, name
 
 
 def _sr(split: Path, path: Path) -> float:
