@@ -1,7 +1,11 @@
 """A stratified subsample of a built split, as a split directory that every command reads.
 
 Usage: python benchmarks/subsample_split.py --split out/paper/test_unseen --episodes 3000
-       [--types I,II,III] [--out out/paper/test_unseen_sub3000]
+       [--types I,II,III] [--settings easy,hard] [--parts K] [--out DIR]
+
+``--episodes all`` keeps every episode of the chosen types and settings (e.g. the train
+split's Easy episodes); ``--parts K`` deals the chosen episodes (in id order) round-robin
+into K directories ``DIR-0`` .. ``DIR-(K-1)``, to export them in parallel.
 
 Strata are (setting, task type, mask level); each gets ``round(n * share)`` episodes
 (largest remainders make the total exact), drawn without replacement by
@@ -54,17 +58,22 @@ def _write(table: pa.Table, path: Path) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--split", required=True, type=Path)
-    p.add_argument("--episodes", required=True, type=int)
+    p.add_argument("--episodes", required=True, help="how many, or 'all'")
     p.add_argument("--types", default="I,II,III", help="task types to keep (comma-separated)")
+    p.add_argument("--settings", default="easy,hard", help="settings to keep (comma-separated)")
+    p.add_argument("--parts", type=int, default=1)
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args()
     split = args.split
-    types = set(args.types.split(","))
     episodes = pq.read_table(split / "episodes.parquet")
-    keep = pc.is_in(episodes["task_type"], pa.array(sorted(types)))
+    keep = pc.and_(
+        pc.is_in(episodes["task_type"], pa.array(sorted(set(args.types.split(","))))),
+        pc.is_in(episodes["setting"], pa.array(sorted(set(args.settings.split(","))))),
+    )
     episodes = episodes.filter(keep)
-    if args.episodes > episodes.num_rows:
-        raise SystemExit(f"Error: {split} has {episodes.num_rows} such episodes, asked for more")
+    n = episodes.num_rows if args.episodes == "all" else int(args.episodes)
+    if n > episodes.num_rows:
+        raise SystemExit(f"Error: {split} has {episodes.num_rows} such episodes, asked for {n}")
     keys = list(
         zip(
             episodes["setting"].to_pylist(),
@@ -74,21 +83,25 @@ def main() -> None:
         )
     )
     rng = make_rng(0, "subsample", split.name)
-    rows = stratified(keys, args.episodes, rng)
-    chosen = episodes.take(pa.array(rows))
+    rows = stratified(keys, n, rng) if n < episodes.num_rows else list(range(n))
     out = args.out or split.parent / f"{split.name}_sub{args.episodes}"
-    out.mkdir(parents=True, exist_ok=True)
-    ids = chosen["episode_id"]
-    _write(chosen, out / "episodes.parquet")
     demos = pq.read_table(split / "demonstrations.parquet")
-    _write(demos.filter(pc.is_in(demos["episode_id"], ids)), out / "demonstrations.parquet")
     tasks = pq.read_table(split / "tasks.parquet")
-    task_ids = pc.unique(chosen["task_id"])
-    _write(tasks.filter(pc.is_in(tasks["task_id"], task_ids)), out / "tasks.parquet")
+    ordered = sorted(rows, key=lambda r: episodes["episode_id"][r].as_py())
+    for part in range(args.parts):
+        mine = sorted(ordered[part :: args.parts])
+        chosen = episodes.take(pa.array(mine, type=pa.int64()))
+        where = out if args.parts == 1 else out.with_name(f"{out.name}-{part}")
+        where.mkdir(parents=True, exist_ok=True)
+        ids = chosen["episode_id"]
+        _write(chosen, where / "episodes.parquet")
+        _write(demos.filter(pc.is_in(demos["episode_id"], ids)), where / "demonstrations.parquet")
+        task_ids = pc.unique(chosen["task_id"])
+        _write(tasks.filter(pc.is_in(tasks["task_id"], task_ids)), where / "tasks.parquet")
+        print(f"{len(mine)} episodes of {len(task_ids)} tasks -> {where}")
     counts: dict[tuple, int] = defaultdict(int)
     for r in rows:
         counts[keys[r][:2]] += 1
-    print(f"{len(rows)} episodes of {len(task_ids)} tasks -> {out}")
     for key in sorted(counts):
         print(f"  {key[0]} {key[1]}: {counts[key]}")
 

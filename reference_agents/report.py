@@ -194,6 +194,10 @@ def render(split_dir: Path, runs: Path, answers: Path | None = None) -> str:
         "",
         overall_table(scores),
     ]
+    if any(name.startswith("learned") for name in scores):
+        from reference_agents.learned.report import learned_section
+
+        parts += ["", learned_section(scores, load_results(runs, scores))]
     return "\n".join(parts)
 
 

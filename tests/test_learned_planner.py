@@ -264,3 +264,25 @@ def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
         )
     assert bad.value.code != 0
     assert "expected learned[-single]" in capsys.readouterr().err
+
+
+def test_the_report_gains_the_learned_section(dataset, model_dir, tmp_path):
+    from reference_agents.learned.run import run_learned
+    from reference_agents.report import render
+
+    runs = tmp_path / "runs"
+    for variant in ("learned-dtd-dta", "learned-ftd-dta"):
+        run_learned(
+            dataset / "test_unseen",
+            model_dir,
+            runs / f"{variant}.jsonl",
+            progress=False,
+            variant=variant,
+            workers=2,
+        )
+    text = render(dataset / "test_unseen", runs)
+    section = text[text.index("## The learned planner: Table III (FTD/DTD x FTA/DTA)") :]
+    easy_dta = next(line for line in section.splitlines() if line.startswith("| Easy | DTA |"))
+    assert "45.1 / 10.3" in easy_dta  # the paper's DTD-DTA Type I figure beside ours
+    assert easy_dta.count(" - ") < easy_dta.count("|") - 3  # our cells are filled
+    assert "| DTD over FTD |" in section

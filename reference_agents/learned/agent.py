@@ -28,8 +28,9 @@ parts, with the project's meaning of the names (docs/agents.md):
 3. every step, each agent with a chain interacts with its sub-task's target when the
    action mask says the interaction succeeds now, and otherwise takes the sub-goal
    predictor's most likely move (dx, dy, rotation) among those not aimed at a cell its map
-   shows as wall and not the empty move; after a failed sub-goal or a step that left it
-   where it was, the move is drawn from the predicted distribution instead (from
+   shows as wall and not the empty move; after a failed sub-goal, or when it stands where
+   it stood at one of its last ``RECENT`` steps (in place, or going back and forth), the
+   move is drawn from the predicted distribution instead (from
    ``make_rng(episode_seed, "learned")``). An agent without a chain stops.
 
 Communication is the sub-goal predictor's multi-head attention over the agents' fused
@@ -67,6 +68,7 @@ VERB_OF_ACTION = {"heat": 3, "cool": 4, "clean": 5, "put": 2, "throw": 2}
 STAY = (REACH, REACH, 0)
 FAILED = RESULT_CODES.index("subgoal_failed") + 1
 INF = 1e6
+RECENT = 4  # sub-goal steps: back at a pose held this recently counts as stuck
 STAY_BONUS = 3.0  # steps: DTA keeps an agent on its chain unless another is this much nearer
 Subtask = tuple[int, int, int]  # verb, object type id, receptacle type id
 
@@ -268,7 +270,7 @@ class LearnedAgent:
         team = [0] if self.variant.single else list(range(n))
         rng = make_rng(episode_seed(episode_id), "learned")
         prev = [NO_SUBGOAL] * n
-        last_pose: list[int | None] = [None] * n
+        recent: list[list[int]] = [[] for _ in range(n)]  # poses before the last steps
         first = True
         while env.agents:
             live = [a for a, name in enumerate(names) if name in env.agents]
@@ -331,11 +333,13 @@ class LearnedAgent:
                 elif act is not None and obs["action_mask"][act]:
                     move = act
                     acting[name] = (a, subtasks[row])
+                    recent[a] = []  # an interaction is progress, not a loop
                 else:
-                    move = self._move(scores[row], obs["map"], obs, last_pose[a] == pose, rng)
+                    stuck = pose in recent[a]
+                    move = self._move(scores[row], obs["map"], obs, stuck, rng)
+                    recent[a] = (recent[a] + [pose])[-RECENT:]
                 actions[name] = move
                 prev[a] = move
-                last_pose[a] = pose
             observations, _, _, _, infos = env.step(actions)
             for name, (a, subtask) in acting.items():
                 if infos[name]["result"] == "ok":

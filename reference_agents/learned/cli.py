@@ -53,14 +53,27 @@ def export_command(split_dir: str, out: str, shard_size: int, limit: int | None,
 
 
 @learn.command(name="train")
-@click.option("--data", "data_dir", required=True, help="samples from 'learn export' (train)")
+@click.option(
+    "--data",
+    "data_dir",
+    required=True,
+    multiple=True,
+    help="samples from 'learn export' (train); repeat for several exports",
+)
 @click.option("--out", required=True, help="model directory to write")
 @click.option("--valid", "valid_dir", default=None, help="samples of valid_unseen to evaluate")
 @click.option("--epochs", default=10, show_default=True, type=int)
 @click.option("--pretrain-epochs", default=2, show_default=True, type=int, help="encoder only")
 @click.option("--seed", default=0, show_default=True, type=int)
+@click.option(
+    "--threads",
+    default=1,
+    show_default=True,
+    type=int,
+    help="PyTorch CPU threads (a run is deterministic for a seed and a thread count)",
+)
 @click.option("--quiet", is_flag=True, help="no progress")
-def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, quiet):
+def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, threads, quiet):
     """Train the learned planner on exported samples (Easy episodes only).
 
     Example: emtp-agents learn train --data samples/train --out models/learned --epochs 10
@@ -73,13 +86,14 @@ def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, quiet
 
     try:
         record = train(
-            data_dir,
+            list(data_dir),
             out,
             epochs=epochs,
             seed=seed,
             valid_dir=valid_dir,
             pretrain_epochs=pretrain_epochs,
             progress=not quiet,
+            threads=threads,
         )
     except EmtpError as exc:
         _fail(exc)
@@ -88,6 +102,32 @@ def train_command(data_dir, out, valid_dir, epochs, pretrain_epochs, seed, quiet
     extra = "".join(f", valid {k} {v:.3f}" for k, v in valid.items() if isinstance(v, float))
     click.echo(
         f"trained {record['parameters']} parameters on {record['train_samples']} samples in "
-        f"{record['seconds']:.1f} s ({record['samples_per_second']} samples/s); "
+        f"{record['seconds']:.1f} s, {record['cpu_seconds']:.1f} CPU-s "
+        f"({record['samples_per_second']} samples/s); "
         f"loss {last['total']:.3f}{extra} -> {out}"
     )
+
+
+@learn.command(name="evaluate")
+@click.option("--model", "model_dir", required=True, help="a model directory from 'learn train'")
+@click.option("--data", "data_dir", required=True, help="samples from 'learn export'")
+@click.option("--setting", type=click.Choice(["easy", "hard"]), default=None, help="only these")
+def evaluate_command(model_dir: str, data_dir: str, setting: str | None):
+    """Receptacle accuracy, distance error, sub-goal move and stop accuracy on samples.
+
+    Example: emtp-agents learn evaluate --model models/learned --data samples/valid
+    """
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        _fail(EmtpError("learn evaluate needs PyTorch: pip install 'emtp-bench[learn]'"))
+    from reference_agents.learned.data import SampleSet
+    from reference_agents.learned.train import Groups, evaluate, load_model
+
+    try:
+        model, _ = load_model(model_dir)
+        groups = Groups.of(SampleSet(data_dir), setting)
+    except EmtpError as exc:
+        _fail(exc)
+    metrics = evaluate(model, groups)
+    click.echo(", ".join(f"{k} {v:.4g}" for k, v in metrics.items()))

@@ -146,6 +146,19 @@ class Planner(nn.Module):
         both = torch.cat([sm.unsqueeze(1).expand(b, c, h), fused.reshape(b, c, h)], -1)
         return self.dist_head(both).squeeze(-1)
 
+    def distance_pairs(
+        self, sm: torch.Tensor, spatial: torch.Tensor, rows: torch.Tensor, channels: torch.Tensor
+    ) -> torch.Tensor:
+        """(P,): :meth:`distances` of agent ``rows[p]`` to type channel ``channels[p]`` only
+        (the same values, for the pairs a loss needs)."""
+        h = sm.shape[-1]
+        o = self.types.weight[1:][channels]  # (P, h)
+        keys = spatial[rows]  # (P, 25, h)
+        scores = torch.softmax((keys @ o.unsqueeze(-1)).squeeze(-1) / h**0.5, -1)  # (P, 25)
+        att = (scores.unsqueeze(-1) * keys).sum(1)
+        fused, _ = self.dist_lstm(torch.cat([att, o], -1))
+        return self.dist_head(torch.cat([sm[rows], fused], -1)).squeeze(-1)
+
     def subgoals(
         self,
         sm: torch.Tensor,

@@ -53,12 +53,20 @@ class Groups:
     rows: np.ndarray
 
     @classmethod
-    def of(cls, samples: SampleSet, setting: str | None) -> Groups:
+    def of(cls, samples: SampleSet | list[SampleSet], setting: str | None) -> Groups:
+        """The groups of one export, or of several (their episodes kept apart)."""
+        sets = samples if isinstance(samples, list) else [samples]
         wanted = None if setting is None else SETTINGS.index(setting)
-        arrays = samples.arrays(None if wanted is None else (lambda a: a["setting"] == wanted))
+        parts = []
+        for k, one in enumerate(sets):
+            part = one.arrays(None if wanted is None else (lambda a: a["setting"] == wanted))
+            part["episode"] = part["episode"].astype(np.int64) + k * 10_000_000
+            parts.append(part)
+        arrays = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
         if not len(arrays["episode"]):
-            raise EmtpError(f"{samples.path}: no {setting or ''} samples to train on")
-        keys = arrays["episode"].astype(np.int64) * 1_000_000 + arrays["window"]
+            where = ", ".join(str(one.path) for one in sets)
+            raise EmtpError(f"{where}: no {setting or ''} samples to train on")
+        keys = arrays["episode"] * 1_000_000 + arrays["window"]
         order = np.lexsort((arrays["agent"], keys))
         width = int(arrays["n_agents"].max())
         _, starts = np.unique(keys[order], return_index=True)
@@ -110,7 +118,11 @@ def forward(model: Planner, batch: dict[str, torch.Tensor]) -> dict[str, torch.T
     out = {"sm": sm, "query": model.encoder.query(sm)}
     sm_g = sm.reshape(g, a, h)
     out["receptacles"] = model.receptacles(sm_g, batch["instruction"], batch["present"])
-    out["distances"] = model.distances(sm, spatial).reshape(g, a, -1)
+    # distances only where a target is known (the loss's pairs): (sample, type channel)
+    known = (batch["distance"] >= 0) & batch["present"].unsqueeze(-1)
+    rows, channels = known.reshape(g * a, -1).nonzero(as_tuple=True)
+    out["pairs"] = (rows, channels)
+    out["distances"] = model.distance_pairs(sm, spatial, rows, channels)
     dx, dy, rot, stop = model.subgoals(
         sm_g,
         spatial.reshape(g, a, *spatial.shape[1:]),
@@ -144,10 +156,12 @@ def losses(model: Planner, batch: dict[str, torch.Tensor], pretrain: bool = Fals
     recep_target = batch["object_receptacles"]
     slots = (batch["instruction"][:, 2:7] > 0) & (recep_target > 0)
     recep = nn.functional.cross_entropy(out["receptacles"][slots], recep_target[slots])
-    target = batch["distance"] / DISTANCE_SCALE
-    known = (batch["distance"] >= 0) & present.unsqueeze(-1)
-    seen = _mse(out["distances"], target, known & batch["seen"])
-    unseen = _mse(out["distances"], target, known & ~batch["seen"])
+    rows, channels = out["pairs"]
+    target = batch["distance"].reshape(-1, batch["distance"].shape[-1])[rows, channels]
+    target = target / DISTANCE_SCALE
+    was_seen = batch["seen"].reshape(-1, batch["seen"].shape[-1])[rows, channels]
+    seen = _mse(out["distances"], target, was_seen)
+    unseen = _mse(out["distances"], target, ~was_seen)
     moves = (batch["dx"] >= 0).reshape(-1) & flat_present
     ce = nn.functional.cross_entropy
     if moves.any():
@@ -190,10 +204,11 @@ def evaluate(model: Planner, groups: Groups, batch_groups: int = 64) -> dict[str
         ok = target > 0
         tallies["recep_right"] += int((out["receptacles"][:, 0].argmax(-1)[ok] == target[ok]).sum())
         tallies["recep_n"] += int(ok.sum())
-        known = (batch["distance"] >= 0) & batch["present"].unsqueeze(-1)
-        err = (out["distances"] * DISTANCE_SCALE - batch["distance"]).abs()[known]
+        rows, channels = out["pairs"]
+        truth = batch["distance"].reshape(-1, batch["distance"].shape[-1])[rows, channels]
+        err = (out["distances"] * DISTANCE_SCALE - truth).abs()
         tallies["dist_err"] += float(err.sum())
-        tallies["dist_n"] += int(known.sum())
+        tallies["dist_n"] += int(len(err))
         present = batch["present"].reshape(-1)
         moves = (batch["dx"] >= 0).reshape(-1) & present
         right = (
@@ -230,7 +245,7 @@ def seed_everything(seed: int, threads: int = 1) -> torch.Generator:
 
 
 def train(
-    data_dir: Path | str,
+    data_dir: Path | str | list[Path | str],
     out: Path | str,
     epochs: int = 10,
     seed: int = 0,
@@ -240,24 +255,63 @@ def train(
     learning_rate: float = 1e-3,
     config: ModelConfig | None = None,
     progress: bool = True,
+    threads: int = 1,
 ) -> dict:
-    """Train on the Easy samples of ``data_dir``; write ``model.pt`` and ``config.json`` to
-    ``out`` and return the config record (metrics per epoch included)."""
+    """Train on the Easy samples of ``data_dir`` (one export or a list); write ``model.pt``
+    and ``config.json`` to ``out`` and return the config record (metrics per epoch
+    included)."""
     if epochs < 1 or pretrain_epochs < 0:
         raise EmtpError(f"--epochs must be at least 1 (got {epochs}), pretraining at least 0")
-    samples = SampleSet(data_dir)
-    groups = Groups.of(samples, "easy")
+    dirs = list(data_dir) if isinstance(data_dir, (list, tuple)) else [data_dir]
+    sets = [SampleSet(d) for d in dirs]
+    groups = Groups.of(sets, "easy")
     valid = Groups.of(SampleSet(valid_dir), None) if valid_dir is not None else None
-    generator = seed_everything(seed)
+    generator = seed_everything(seed, threads)
     model = Planner(config)
     optimiser = torch.optim.Adam(model.parameters(), lr=learning_rate)
     pre_optimiser = torch.optim.Adam(model.encoder.parameters(), lr=learning_rate)
     history = []
     start = time.perf_counter()
+    cpu_start = time.process_time()
     n_samples = int((groups.rows >= 0).sum())
     from reference_agents.runner import _progress_bar
 
     total_epochs = pretrain_epochs + epochs
+    final: dict = {}
+
+    def describe(done: int) -> dict:
+        """The config record after ``done`` of the ``epochs`` (pre-training included)."""
+        seconds = time.perf_counter() - start
+        cpu = time.process_time() - cpu_start
+        passes = n_samples * (pretrain_epochs + done)
+        return {
+            "model": model.config.to_dict(),
+            "parameters": sum(p.numel() for p in model.parameters()),
+            "loss_weights": WEIGHTS,
+            "seed": seed,
+            "epochs": epochs,
+            "epochs_done": done,
+            "pretrain_epochs": pretrain_epochs,
+            "batch_groups": batch_groups,
+            "learning_rate": learning_rate,
+            "optimiser": "Adam",
+            "threads": threads,
+            "cpu_seconds": round(cpu, 1),
+            "torch": torch.__version__,
+            "data": [str(one.path) for one in sets] if len(sets) > 1 else str(sets[0].path),
+            "data_manifest_sha256": (
+                [one.sha256 for one in sets] if len(sets) > 1 else sets[0].sha256
+            ),
+            "train_setting": "easy",
+            "train_samples": n_samples,
+            "valid": None if valid is None else str(Path(valid_dir)),
+            "valid_manifest_sha256": None if valid is None else SampleSet(valid_dir).sha256,
+            "seconds": round(seconds, 2),
+            "samples_per_second": round(passes / seconds, 1) if seconds else None,
+            "samples_per_cpu_second": round(passes / cpu, 1) if cpu else None,
+            "history": list(history),
+        }
+
     with _progress_bar(progress, "train", total_epochs) as advance:
         for epoch in range(total_epochs):
             pretrain = epoch < pretrain_epochs
@@ -282,34 +336,18 @@ def train(
             if progress:
                 shown = ", ".join(f"{k} {v:.3f}" for k, v in record.items() if isinstance(v, float))
                 print(f"epoch {epoch + 1}/{total_epochs} ({record['stage']}): {shown}", flush=True)
+            if not pretrain:  # a checkpoint after every epoch; the last one is the model
+                final = _save(Path(out), model, describe(epoch + 1 - pretrain_epochs))
             advance(1)
-    seconds = time.perf_counter() - start
-    out = Path(out)
+    return final
+
+
+def _save(out: Path, model: Planner, record: dict) -> dict:
+    """Write ``model.pt`` and then ``config.json`` (each atomically) and return the record."""
     out.mkdir(parents=True, exist_ok=True)
     buffer = io.BytesIO()
     torch.save(model.state_dict(), buffer)
     atomic_write_bytes(out / MODEL_FILE, buffer.getvalue())
-    record = {
-        "model": model.config.to_dict(),
-        "parameters": sum(p.numel() for p in model.parameters()),
-        "loss_weights": WEIGHTS,
-        "seed": seed,
-        "epochs": epochs,
-        "pretrain_epochs": pretrain_epochs,
-        "batch_groups": batch_groups,
-        "learning_rate": learning_rate,
-        "optimiser": "Adam",
-        "torch": torch.__version__,
-        "data": str(samples.path),
-        "data_manifest_sha256": samples.sha256,
-        "train_setting": "easy",
-        "train_samples": n_samples,
-        "valid": None if valid is None else str(Path(valid_dir)),
-        "valid_manifest_sha256": None if valid is None else SampleSet(valid_dir).sha256,
-        "seconds": round(seconds, 2),
-        "samples_per_second": round(n_samples * total_epochs / seconds, 1) if seconds else None,
-        "history": history,
-    }
     atomic_write_text(out / CONFIG_FILE, json.dumps(record, indent=1, sort_keys=True) + "\n")
     return record
 
