@@ -225,6 +225,22 @@ class _ReplayEnv(SubgoalParallelEnv):
     def _observe(self, agent: int):
         return None
 
+    def _moves_and_messages(self, actions, messages):
+        """Each active agent's integer move (the replay gives exactly those)."""
+        return {name: actions[name] for name in self.agents}, {}
+
+    def _finish_step(self, outbox, done: bool, extra=None) -> None:
+        """Success and the agents still acting (``EmtpParallelEnv._finish_step``'s rules:
+        an agent ends when the goal holds, when it has stopped, or at ``max_steps``)."""
+        if done and self.success_step is None:
+            self.success_step = self.world_state.step
+        truncated = self.world_state.step >= self.episode.max_steps
+        agents = self.world_state.agents
+        index = self.possible_agents.index
+        self.agents = [
+            n for n in self.agents if not (done or truncated or agents[index(n)].stopped)
+        ]
+
     def _target_state(self, agent: int, index: int) -> int | None:
         """``SubgoalParallelEnv._target_state``, remembered per (pose, move) of the grid."""
         pose = self.world_state.agents[agent].pose

@@ -64,9 +64,18 @@ def expert_poses(world: World, starts, actions) -> list[list[Pose]]:
     """Per joint step ``t`` (0..T), every agent's pose before step ``t``."""
     state = world.initial_state(starts)
     out = []
+    cache = world.parsed_actions  # action text -> Action, shared by the world's users
     for joint in actions:
         out.append([_pose(world, a.pose) for a in state.agents])
-        parsed = [None if a is None else parse_action(a, world.object_index) for a in joint]
+        parsed = []
+        for text in joint:
+            if text is None:
+                parsed.append(None)
+                continue
+            action = cache.get(text)
+            if action is None:
+                action = cache[text] = parse_action(text, world.object_index)
+            parsed.append(action)
         state, _ = transition(world, state, parsed)
     out.append([_pose(world, a.pose) for a in state.agents])
     return out
