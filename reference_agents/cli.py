@@ -30,6 +30,7 @@ from emtp_bench.cli.common import (
     OutputPath,
     SplitDirectory,
     console,
+    executor_options,
     quiet_option,
 )
 from reference_agents.instruction import PARSERS
@@ -363,6 +364,7 @@ def _run_learned(
 
 
 @cli.command("suite")
+@executor_options
 @click.option(
     "--runs",
     required=True,
@@ -377,6 +379,8 @@ def _run_learned(
 )
 @run_options
 def suite_command(
+    executor: str,
+    scheduler: str | None,
     runs: Path,
     agents: tuple[str, ...] | None,
     split_dir: Path,
@@ -386,10 +390,12 @@ def suite_command(
     answers: Path | None,
     quiet: bool,
 ) -> None:
-    """Run several agents on a split, one submission each, sharing one pool of workers.
+    """Run several agents on a split, one submission each: a job runs every agent on a
+    group of episodes of one world, on local workers or a dask cluster.
 
     Example: emtp-agents suite --split out/default/test_unseen --runs runs/default
-    --agents dtd-dta,random --workers 2
+    --agents dtd-dta,random --workers 2 (on a dask cluster: --executor dask --scheduler
+    HOST:8786)
     """
     from reference_agents.runner import run_many
 
@@ -404,6 +410,8 @@ def suite_command(
         progress=not quiet,
         report=lambda summary: console.print(_summary_line(summary)),
         answers=answers,
+        executor=executor,
+        scheduler=scheduler,
     )
     console.print(f"{len(names)} agents in {sum(s.seconds for s in summaries):.0f} s -> {runs}")
 

@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from emtp_bench import EmtpError
+from emtp_bench.executors import check_executor, open_executor
 from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
-from emtp_bench.processes import worker_pool
 from emtp_bench.scoring.submission import validate
 from reference_agents.registry import parse_agent
 from reference_agents.team import OracleNeedsAnswersError, make_policy
@@ -126,21 +126,26 @@ def run_many(
     episode_ids: Sequence[str] | None = None,
     report: Callable[[RunSummary], None] | None = None,
     answers: Path | str | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
 ) -> list[RunSummary]:
     """Run every ``(agent, out)`` of ``runs`` on the split's episodes, all agents of a
-    group of episodes in one job (see the module docstring), on ``workers`` processes;
-    every submission is validated. On a public split, ``answers`` (the release's private
-    key) is what Oracle-TD agents need."""
+    group of episodes in one job (see the module docstring), on ``workers`` local
+    processes or a dask cluster (``executor="dask"``, on ``scheduler`` or a LocalCluster
+    of ``workers``: :mod:`emtp_bench.executors`); every submission is validated, and its
+    bytes do not depend on where the jobs ran. On a public split, ``answers`` (the
+    release's private key) is what Oracle-TD agents need."""
+    check_executor(executor, scheduler)
     episodes, ids = _prepare(split_dir, runs, workers, limit, reader, episode_ids, answers)
-    with contextlib.ExitStack() as stack:
-        if workers > 1:  # workers ignore Ctrl-C; on any error the pool is terminated
-            initargs = (str(split_dir), reader, None if answers is None else str(answers))
-            pool = stack.enter_context(worker_pool(workers, "spawn", _init_worker, initargs))
-            mapper: Mapper = pool.imap
-        else:
-            _WORKER.update(episodes=episodes, reader=reader)
-            mapper = map
-        return run_jobs(episodes, ids, runs, mapper, progress, report)
+    if executor == "local" and workers <= 1:
+        _WORKER.update(episodes=episodes, reader=reader)
+        return run_jobs(episodes, ids, runs, map, progress, report)
+    initargs = (str(Path(split_dir).resolve()), reader)
+    initargs += (None if answers is None else str(Path(answers).resolve()),)
+    kind: Any = executor
+    with open_executor(kind, workers, scheduler, _init_worker, initargs, "spawn") as pool:
+        # workers ignore Ctrl-C; on any error they are stopped
+        return run_jobs(episodes, ids, runs, pool.map, progress, report)
 
 
 def _prepare(

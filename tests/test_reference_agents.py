@@ -102,6 +102,25 @@ def test_suite_equals_each_agent_run_alone(tiny: Path, tmp_path: Path) -> None:
         assert out.read_text() == alone, name
 
 
+def test_suite_on_a_dask_cluster_equals_the_local_suite(tiny: Path, tmp_path: Path) -> None:
+    """``emtp-agents suite --executor dask`` on a LocalCluster of one worker process writes
+    the local suite's bytes."""
+    pytest.importorskip("distributed")
+    names = "dtd-dta,oracle-oracle_fta,random"
+    for kind in ("local", "dask"):
+        args = ["suite", "--split", str(tiny), "--runs", str(tmp_path / kind)]
+        args += ["--agents", names, "--executor", kind, "--quiet"]
+        result = CliRunner().invoke(cli, args)
+        assert result.exit_code == 0, result.output
+    for name in names.split(","):
+        local = (tmp_path / "local" / f"{name}.jsonl").read_bytes()
+        assert (tmp_path / "dask" / f"{name}.jsonl").read_bytes() == local, name
+    result = CliRunner().invoke(
+        cli, ["suite", "--split", str(tiny), "--runs", str(tmp_path / "x"), "--scheduler", "h:1"]
+    )
+    assert result.exit_code != 0 and "--scheduler h:1 needs --executor dask" in result.output
+
+
 def _sr(split: Path, path: Path) -> float:
     return score(split, path).scores["overall"]["SR"]
 
