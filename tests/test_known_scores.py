@@ -112,3 +112,30 @@ def test_random_submission_is_deterministic(split, tmp_path):
     random_submission(split, a, RANDOM_SEED)
     random_submission(split, b, RANDOM_SEED)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_score_on_workers_and_a_dask_cluster_writes_the_local_reports(split, tmp_path):
+    """``emtp-bench score --workers 2`` and ``--executor dask`` (a LocalCluster of one
+    worker process) replay on workers and write the same report bytes as the local scorer."""
+    pytest.importorskip("distributed")
+    from click.testing import CliRunner
+
+    from emtp_bench.cli.main import cli
+
+    sub = tmp_path / "random.jsonl"
+    random_submission(split, sub, RANDOM_SEED)
+    base = ["score", "--split", str(split.path), "--submission", str(sub), "--quiet"]
+    runs = {
+        "local": [],
+        "workers": ["--workers", "2"],
+        "dask": ["--executor", "dask", "--workers", "1"],
+    }
+    for name, extra in runs.items():
+        result = CliRunner().invoke(cli, [*base, "--out", str(tmp_path / name), *extra])
+        assert result.exit_code == 0, result.output
+    for name in ("scores.json", "table.md", "results.parquet"):
+        local = (tmp_path / "local" / name).read_bytes()
+        for run in ("workers", "dask"):
+            assert (tmp_path / run / name).read_bytes() == local, (run, name)
+    result = CliRunner().invoke(cli, [*base, "--out", str(tmp_path / "x"), "--scheduler", "h:1"])
+    assert result.exit_code == 2 and "--scheduler h:1 needs --executor dask" in result.output

@@ -158,17 +158,72 @@ def provenance(split: SplitData, submission: Path) -> dict[str, Any]:
     }
 
 
+_WORKER: dict[str, SplitData] = {}
+REPLAY_BATCH = 32  # episodes per replay job on workers
+
+
+def _init_replay_worker(split_dir: str, answers: str | None) -> None:
+    _WORKER["split"] = SplitData(split_dir, answers)
+
+
+def replay_batch(batch: list[tuple[str, list]]) -> list[ResultRow]:
+    """Result rows of ``(episode id, parsed joint actions)`` pairs, in a worker's split."""
+    split = _WORKER["split"]
+    return [score_parsed(split, split.episodes[e], joint) for e, joint in batch]
+
+
+def _replay_elsewhere(
+    split: SplitData,
+    parsed: dict[str, list],
+    executor: str,
+    workers: int,
+    scheduler: str | None,
+    progress: Progress | None,
+) -> dict[str, ResultRow]:
+    """Replay the parsed lines on an executor's workers, in batches of episodes of one
+    world (the rows are those of the replay in this process)."""
+    from emtp_bench.executors import open_executor
+
+    def world_key(e: str) -> tuple:
+        info = split.episodes[e]
+        return (info.scene_id, tuple(sorted(info.removed_objects)), info.scattered, e)
+
+    ids = sorted(parsed, key=world_key)
+    batches = [
+        [(e, parsed[e]) for e in ids[n : n + REPLAY_BATCH]]
+        for n in range(0, len(ids), REPLAY_BATCH)
+    ]
+    answers = None if split.answers is None else str(Path(split.answers.path).resolve())
+    initargs = (str(split.path.resolve()), answers)
+    replayed: dict[str, ResultRow] = {}
+    kind: Any = executor
+    with open_executor(kind, workers, scheduler, _init_replay_worker, initargs) as pool:
+        for rows in pool.map(replay_batch, batches):
+            replayed.update((row.episode_id, row) for row in rows)
+            if progress:
+                progress("replay", len(rows), len(split.episodes))
+    return replayed
+
+
 def score(
     split_dir: Path | str,
     submission: Path | str,
     out: Path | str | None = None,
     progress: Progress | None = None,
     answers: Path | str | None = None,
+    workers: int = 1,
+    executor: str = "local",
+    scheduler: str | None = None,
 ) -> ScoreReport:
     """Validate ``submission`` against the split, replay it, and write the reports to ``out``.
 
     A public split of a release needs its private answer key (``answers``); scored with
-    it, every figure equals that of the full split (docs/release.md)."""
+    it, every figure equals that of the full split (docs/release.md). With ``workers > 1``
+    or ``executor="dask"`` (:mod:`emtp_bench.executors`) the parsed lines are replayed on
+    workers; the reports are the same bytes."""
+    from emtp_bench.executors import check_executor
+
+    check_executor(executor, scheduler)
     if out is not None and Path(out).exists() and not Path(out).is_dir():
         raise OutputError(f"{out}: exists and is not a directory (--out takes a report directory)")
     split = SplitData(split_dir, answers)
@@ -178,17 +233,24 @@ def score(
         )
     total = len(split.episodes)
     replayed: dict[str, ResultRow] = {}
+    elsewhere = executor != "local" or workers > 1
+    parsed: dict[str, list] = {}
 
     def replay_line(episode_id: str, joint_actions) -> None:
+        if elsewhere:
+            parsed[episode_id] = joint_actions
+            return
         replayed[episode_id] = score_parsed(split, split.episodes[episode_id], joint_actions)
         if progress:
             progress("replay", 1, total)
 
-    # each line is parsed once, in validation, and replayed at once; no report is made
-    # unless the whole submission is valid
+    # each line is parsed once, in validation, and (in this process) replayed at once; no
+    # report is made unless the whole submission is valid
     checked = validate(Path(submission), split, replay_line)
     if checked.problems:
         raise SubmissionError(Path(submission), checked.problems)
+    if elsewhere:
+        replayed = _replay_elsewhere(split, parsed, executor, workers, scheduler, progress)
     rows = []
     for episode_id in split.scoring_order():
         row = replayed.get(episode_id)
