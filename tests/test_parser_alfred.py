@@ -4,8 +4,8 @@ A fixed quarter of the valid_seen + valid_unseen descriptions of heat/cool/clean
 tasks (every fourth) is parsed with its scene's types and scored against the trajectories'
 pddl_params. That quarter is held out: the parser's rules were developed on the other three
 quarters (and on the project's own labelled instructions), never on its errors. The floors
-sit a few points under the figures measured on it (object 88.9 %, receptacle 86.5 %,
-action 91.3 %, exact 75.3 %; `python benchmarks/language.py --alfred ../shared/alfred`
+sit a few points under the figures measured on it (object 88.9 %, receptacle 88.9 %,
+action 91.7 %, exact 77.4 %; `python benchmarks/language.py --alfred ../shared/alfred`
 gives the figures on every description).
 """
 
@@ -24,7 +24,7 @@ from emtp_bench.tasks.language.evaluate import (
 )
 from emtp_bench.tasks.language.parser import InstructionParser
 
-FLOORS = {"object": 0.86, "receptacle": 0.83, "action": 0.88, "exact": 0.72}
+FLOORS = {"object": 0.86, "receptacle": 0.86, "action": 0.89, "exact": 0.74}
 
 
 @pytest.fixture(scope="module")

@@ -25,6 +25,11 @@ Rules, over spaCy's tagger, dependency parser and lemmatizer (details in docs/la
   coffee maker" -> heat, put on CoffeeMachine); a put into the KB's top appliance of a
   process followed by another put is that process ("put it in the fridge, then in the
   sink" -> cool, put).
+* **Order and places.** A verb of an "after"/"once" clause precedes the verb it hangs on,
+  one of a "before" clause follows it; places said in turn are each a put ("put it in the
+  fridge, back in the microwave"); a put next to a fixture goes on the surface around it
+  ("by the sink" -> CounterTop); part words name their modifier's place ("the desk top").
+  The word lists with their sources are in :mod:`.parser_words`.
 * Consecutive repeats of an action merge ("heat the tomato and heat the bread" -> heat);
   the last destination named wins. A task has one process, so a second, different one
   is a put into its KB appliance ("heat an apple and chill it" -> heat, put in Fridge).
@@ -60,6 +65,7 @@ from emtp_bench.tasks.language.parser_words import (
 from emtp_bench.tasks.language.vocab import (
     CARRY_VERBS,
     DESTINATION_PREPS,
+    NOT_NAMES_OF,
     NUMBER_WORDS,
     PIECE_WORDS,
     SPATIAL_WORDS,
@@ -650,14 +656,20 @@ class InstructionParser:
                             stack.append((child, False))
         if any(w not in WEAK_DESTINATIONS for _n, w in found):
             found = [(n, w) for n, w in found if w not in WEAK_DESTINATIONS]
-        for noun, _word in sorted(found, key=lambda f: f[0].i, reverse=True):
+        places = []
+        for noun, _word in sorted(found, key=lambda f: f[0].i):
             place = self._place_mention(noun)
             if place is not None and noun.i in under:
                 if place.type not in UNDER_PLACES:
                     continue  # "under the table" names no receptacle
                 place = replace(place, type=UNDER_PLACES[place.type])
-            if place is not None:
-                return place
+            if place is None:
+                continue
+            if any((place.phrase, earlier.type) in NOT_NAMES_OF for earlier in places):
+                continue  # "into the fridge on the bottom shelf": a part of the fridge
+            places.append(place)
+        if places:
+            return places[-1]
         if relative:
             for noun in sorted(beside, key=lambda t: t.i, reverse=True):
                 place = self._place_mention(noun)
