@@ -33,13 +33,14 @@ from emtp_bench.learnable.semantic_map import AgentMaps, world_visibility
 from emtp_bench.learnable.spaces import N_SUBGOAL, N_TYPES
 from emtp_bench.learnable.vocab import TYPE_IDS
 from emtp_bench.nav import UNREACHABLE
+from emtp_bench.nav.grid import HEADING_STEPS
 from emtp_bench.nav.paths import _reverse_bfs, _search_table, field_cache
 from emtp_bench.records.task import TASK_TYPES
 from emtp_bench.scoring.split import SplitData
 from emtp_bench.sim.actions import PICKUP, PROCESSING, PUT
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.goals import Goal
-from emtp_bench.sim.subgoal import FIRST_INTERACTION, SubgoalParallelEnv
+from emtp_bench.sim.subgoal import FIRST_INTERACTION, REACH, SubgoalParallelEnv
 from emtp_bench.sim.transition import RESULT_CODES
 from emtp_bench.sim.world import World, moved_anchors
 from reference_agents.learned.samples import FIELDS, NO_SUBGOAL, SETTINGS
@@ -242,13 +243,22 @@ class _ReplayEnv(SubgoalParallelEnv):
         ]
 
     def _target_state(self, agent: int, index: int) -> int | None:
-        """``SubgoalParallelEnv._target_state``, remembered per (pose, move) of the grid."""
+        """``SubgoalParallelEnv._target_state`` (the state a move sub-goal aims at, None
+        off the grid), remembered per (pose, move) of the grid."""
         pose = self.world_state.agents[agent].pose
         memo = self.tables.fields.target_states
         key = (pose, index)
         found = memo.get(key, _UNSEEN)
         if found is _UNSEEN:
-            found = memo[key] = super()._target_state(agent, index)
+            dx, rest = divmod(index - 1, 36)
+            dy, rotation = divmod(rest, 4)
+            dx -= REACH
+            dy -= REACH
+            i, j, heading = self.world.decode(pose)
+            h = heading // 90
+            (fi, fj), (ri, rj) = _STEPS[h], _STEPS[(h + 1) % 4]
+            cell = self.world._cell_of.get((i + dy * fi + dx * ri, j + dy * fj + dx * rj))
+            found = memo[key] = None if cell is None else cell * 4 + (h + rotation) % 4
         return found
 
     def mask_bits(self, agent: int) -> np.ndarray:
@@ -292,6 +302,7 @@ class _ReplayEnv(SubgoalParallelEnv):
 
 _MASK_START = np.packbits(np.arange(N_SUBGOAL) < FIRST_INTERACTION).tobytes()
 _UNSEEN = object()
+_STEPS = [tuple(int(v) for v in step) for step in HEADING_STEPS]
 
 
 class _Distances:
