@@ -1,68 +1,98 @@
-"""Time the reference agents: episodes per second of each agent, the slowest and the
-fastest, and the wall time of running every listed agent on a split.
+"""Time the reference agents as the suite runs them: every listed agent on each episode of
+a split (every ``--every``-th episode by id, or the first ``--limit``), all agents of a
+group of episodes of one world in one job.
 
-Each agent runs in this process (``--workers 1``, the default) or in worker processes on the
-split's episodes (the first ``--limit`` by id when given); the instruction parser and the
-map priors are warmed up first, so the figures are steady-state rates.
+Prints per agent its CPU milliseconds per episode, then the CPU seconds of the warm-up
+(worlds compiled, instructions parsed, map priors built: the per-world work every agent
+shares), of the rollouts and of writing and validating the submissions, the CPU seconds of
+the worker processes, the peak RSS of this process and of the largest worker, and the
+extrapolation to the whole split (rollouts per episode times its episodes, plus the
+warm-up per world times its worlds). CPU seconds, not wall time, since other jobs may
+share the machine.
 
 Usage (from the repository root): python -m benchmarks.agents
-    [--split /tmp/bd/default/test_unseen] [--agents dtd-dta,random] [--limit K] [--workers N]
+    [--split /tmp/bd/default/test_unseen] [--agents dtd-dta,random] [--every K | --limit K]
+    [--workers N]
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import tempfile
 import time
 from pathlib import Path
 
 from emtp_bench.policy import SplitEpisodes
+from reference_agents import runner
+from reference_agents.instruction import parse_instruction
+from reference_agents.prior import instances_of, prior_of
 from reference_agents.registry import LISTED
-from reference_agents.runner import run_split
+
+
+def _world_key(episodes: SplitEpisodes, episode_id: str) -> tuple:
+    info = episodes.split.episodes[episode_id]
+    return (info.scene_id, tuple(sorted(info.removed_objects)), info.scattered)
+
+
+def _peak_mb(who: int) -> float:
+    return resource.getrusage(who).ru_maxrss / 1024
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--split", default="/tmp/bd/default/test_unseen")
     parser.add_argument("--agents", default=",".join(LISTED))
+    parser.add_argument("--every", type=int, default=1, help="every K-th episode by id")
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args()
     names = [n.strip() for n in args.agents.split(",") if n.strip()]
+    start = time.process_time()
     episodes = SplitEpisodes(args.split)
-    ids = episodes.episode_ids[: args.limit] if args.limit else episodes.episode_ids
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        # warm-up: parser, knowledge base and one world per scene
-        scenes = {}
+    every = episodes.episode_ids[:: max(1, args.every)]
+    ids = every[: args.limit] if args.limit else every
+    worlds = {_world_key(episodes, e) for e in ids}
+    all_worlds = {_world_key(episodes, e) for e in episodes.episode_ids}
+    if args.workers == 1:  # warm-up in this process: what the agents of a world share
         for episode_id in ids:
-            scenes.setdefault(episodes.split.episodes[episode_id].scene_id, episode_id)
-        warm_ids = list(scenes.values())
-        run_split(
-            args.split, "dtd-dta", Path(tmp) / "warm.jsonl", episode_ids=warm_ids, progress=False
+            context = episodes.context(episode_id)
+            parse_instruction(context.instruction, context.kb)
+            prior_of(context.world)
+            instances_of(context.world)
+    warm = time.process_time() - start
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = [(name, Path(tmp) / f"{name}.jsonl") for name in names]
+        start = time.process_time()
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        summaries = runner.run_many(
+            args.split, runs, workers=args.workers, episode_ids=ids, progress=False
         )
-        warm = time.perf_counter() - start
-        rates = []
-        for name in names:
-            summary = run_split(
-                args.split,
-                name,
-                Path(tmp) / f"{name}.jsonl",
-                workers=args.workers,
-                episode_ids=ids,
-                progress=False,
-            )
-            rates.append((summary.episodes_per_second, summary.seconds, name))
-            rate = summary.episodes_per_second
-            print(f"{name:<26} {rate:7.1f} episodes/s  {summary.seconds:6.1f} s")
-    rates.sort()
-    total = sum(seconds for _, seconds, _ in rates)
-    slow, fast = rates[0], rates[-1]
+        main_cpu = time.process_time() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    worker_cpu = (after.ru_utime + after.ru_stime) - (children.ru_utime + children.ru_stime)
+    rollouts = sum(s.cpu_seconds for s in summaries)
+    n = len(ids)
+    for s in sorted(summaries, key=lambda s: -s.cpu_seconds):
+        print(f"{s.agent:<26} {1000 * s.cpu_seconds / n:7.1f} CPU-ms/episode")
     print()
-    print(f"episodes per agent: {len(ids)}; workers: {args.workers}; warm-up {warm:.1f} s")
-    print(f"slowest: {slow[2]} at {slow[0]:.1f} episodes/s ({slow[1]:.1f} s)")
-    print(f"fastest: {fast[2]} at {fast[0]:.1f} episodes/s ({fast[1]:.1f} s)")
-    print(f"every agent ({len(rates)}): {total:.0f} s = {total / 60:.1f} min")
+    share = f"{len(worlds)} of {len(all_worlds)} worlds"
+    print(f"episodes: {n} of {len(episodes.episode_ids)} ({share})")
+    print(f"agents: {len(names)}; workers: {args.workers}")
+    print(f"warm-up (worlds, parses, priors; in this process): {warm:.1f} CPU-s")
+    print(f"rollouts: {rollouts:.1f} CPU-s = {1000 * rollouts / n / len(names):.2f} ms per rollout")
+    print(f"this process: {main_cpu:.1f} CPU-s (with one worker: rollouts, writing, validation)")
+    print(f"worker processes: {worker_cpu:.1f} CPU-s")
+    print(
+        f"peak RSS: this process {_peak_mb(resource.RUSAGE_SELF):.0f} MB, "
+        f"largest worker {_peak_mb(resource.RUSAGE_CHILDREN):.0f} MB"
+    )
+    total = len(episodes.episode_ids)
+    estimate = rollouts / n * total + warm / max(1, len(worlds)) * len(all_worlds)
+    print(
+        f"extrapolated to the split's {total} episodes: {estimate:.0f} CPU-s "
+        f"= {estimate / 60:.1f} CPU-min ({estimate / 120:.1f} min on two idle cores)"
+    )
 
 
 if __name__ == "__main__":

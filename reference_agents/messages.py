@@ -58,12 +58,24 @@ class Outbox:
         return _dump(body), body
 
 
+_DECODED: dict[str, dict[str, Any] | None] = {}
+DECODED_KEPT = 4096  # message texts remembered (teammates decode the same texts)
+
+
 def decode(text: str) -> dict[str, Any] | None:
+    """The JSON object of a message or inbox text (None if it is none); remembered by
+    text, so callers must not modify it."""
+    if text in _DECODED:
+        return _DECODED[text]
     try:
         body = json.loads(text)
     except ValueError:
-        return None
-    return body if isinstance(body, dict) else None
+        body = None
+    body = body if isinstance(body, dict) else None
+    if len(_DECODED) >= DECODED_KEPT:
+        _DECODED.clear()
+    _DECODED[text] = body
+    return body
 
 
 def apply(

@@ -129,7 +129,7 @@ class Motion:
             field = self.fields.chain(stages, sorted(permanent))
             there = int(self.fields.initial(stages)[state])
         else:
-            field = self.prior.fields.field(goals, sorted(permanent) if permanent else None)
+            field = self.prior.field(goals, tuple(sorted(permanent)))
             there = 0
         d = int(field[state])
         if d == there or d >= UNREACHABLE:

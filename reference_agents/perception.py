@@ -95,7 +95,10 @@ class Perception:
         k.look(state)
         visible = np.asarray(obs["visible"], dtype=bool)
         types = self.table.types
+        seen, gone = k.seen, k.gone
         for obj in np.flatnonzero(visible).tolist():
+            if obj in seen and obj not in gone:
+                continue  # nothing new (see() would change nothing)
             if k.see(obj, step) and self.comm and types[obj] in self.relevant:
                 self.outbox.seen.append(obj)
         row = self.table.visibility[state]

@@ -20,6 +20,7 @@ from __future__ import annotations
 import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 
 import numpy as np
 from scipy import sparse
@@ -34,6 +35,7 @@ FAR = 10_000  # path length standing for "unreachable"
 _COS_HALF_FOV = float(np.cos(np.radians(45.0))) - 1e-9
 _HEADING_VECTORS = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]])  # (dx, dz)
 _PAIRS_PER_CHUNK = 40_000
+FRONT_FIELDS = 256  # distance fields a prior keeps by goal bytes (then it starts again)
 
 
 def view_matrix(cells: np.ndarray, footprint: np.ndarray) -> sparse.csr_matrix:
@@ -128,6 +130,8 @@ class MapPrior:
     open_block: np.ndarray  # (n_cells,) bool: the cell and its 8 neighbours are navigable
     graph: sparse.csr_matrix  # 4-neighbour cell adjacency
     fields: FieldCache
+    _front: dict = dataclass_field(default_factory=dict, repr=False)  # goal bytes -> field
+    _components: dict = dataclass_field(default_factory=dict, repr=False)  # blocked -> components
 
     @property
     def n_cells(self) -> int:
@@ -137,14 +141,33 @@ class MapPrior:
     def n_footprint(self) -> int:
         return int(self.view.shape[1])
 
-    def components_without(self, cells) -> int:
-        """Connected components of the grid once ``cells`` are taken out."""
-        from scipy.sparse.csgraph import connected_components
+    def field(self, goals: np.ndarray, blocked: tuple[int, ...]) -> np.ndarray:
+        """The distance field of the int64 goal states ``goals`` around the sorted
+        ``blocked`` cells, remembered by their bytes in front of :attr:`fields`."""
+        key = (goals.dtype.str, goals.tobytes(), blocked)
+        found = self._front.get(key)
+        if found is None:
+            if len(self._front) >= FRONT_FIELDS:
+                self._front.clear()
+            found = self.fields.field(goals, list(blocked) if blocked else None)
+            self._front[key] = found
+        return found
 
-        keep = np.ones(self.n_cells, dtype=bool)
-        keep[list(cells)] = False
-        sub = self.graph[keep][:, keep]
-        return int(connected_components(sub, directed=False)[0]) if keep.any() else 0
+    def components_without(self, cells) -> int:
+        """Connected components of the grid once ``cells`` are taken out (remembered)."""
+        key = frozenset(int(c) for c in cells)
+        count = self._components.get(key)
+        if count is None:
+            from scipy.sparse.csgraph import connected_components
+
+            keep = np.ones(self.n_cells, dtype=bool)
+            keep[list(key)] = False
+            sub = self.graph[keep][:, keep]
+            count = int(connected_components(sub, directed=False)[0]) if keep.any() else 0
+            if len(self._components) >= FRONT_FIELDS * 16:
+                self._components.clear()
+            self._components[key] = count
+        return count
 
     def seen_from(self, state: int) -> np.ndarray:
         """Footprint indices observed from pose ``state``."""
