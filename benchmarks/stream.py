@@ -1,21 +1,25 @@
 """The build's streaming writers at full scale, without the per-scene work.
 
 Usage: python benchmarks/stream.py --dataset OUT/default [--episodes 1000000] [--out DIR]
+       [--handback pickle|none]
 
 Replays one built split's per-scene tables (tasks, episodes, demonstrations and the scene
 rows) through the writers the build uses (``emtp_bench.io.stream.TableWriter`` with the
 build's ``ROW_GROUP_ROWS`` and ``FILE_ROW_GROUPS``), copy after copy with the ids
 prefixed ``rNNNNNN-`` so that they stay in id order, until ``--episodes`` episodes are
-written. It prints this process's CPU seconds, its peak RSS sampled every 0.2 s at
-checkpoints (to show whether memory grows with the rows written), the rows per CPU-second
-and the files written (a table beyond eight row groups becomes a partitioned dataset),
-then reads the episodes back with ``pyarrow.dataset`` to count them. This is the main
-process's share of a build: the workers' per-scene CPU is measured by benchmarks/build.py.
+written. With ``--handback pickle`` (the default) each scene's tables are pickled and
+unpickled first, as they come back from a worker process. It prints this process's CPU
+seconds, its peak RSS (sampled every 0.2 s) and its RSS at checkpoints (to show whether
+memory grows with the rows written), the episodes per CPU-second and the files written (a
+table beyond eight row groups becomes a partitioned dataset), then reads the episodes
+back with ``pyarrow.dataset`` to count them. This is the main process's share of a build:
+the workers' per-scene CPU is measured by benchmarks/build.py.
 """
 
 from __future__ import annotations
 
 import argparse
+import pickle
 import resource
 import tempfile
 import time
@@ -73,6 +77,12 @@ def main() -> None:
     parser.add_argument("--split", default="train")
     parser.add_argument("--episodes", type=int, default=1_000_000)
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument(
+        "--handback",
+        choices=["pickle", "none"],
+        default="pickle",
+        help="pickle: each scene's tables go through pickle as from a worker process",
+    )
     args = parser.parse_args()
     scenes = per_scene(args.dataset, args.split)
     per_copy = sum(s["episodes"].num_rows for s in scenes)
@@ -99,7 +109,10 @@ def main() -> None:
             prefix = f"r{copy:06d}-"
             for parts in scenes:
                 for name, table in parts.items():
-                    writers[name].write(renamed(table, name, prefix))
+                    table = renamed(table, name, prefix)
+                    if args.handback == "pickle":
+                        table = pickle.loads(pickle.dumps(table))
+                    writers[name].write(table)
                 written += parts["episodes"].num_rows
             if copy % max(1, copies // 5) == 0 or copy == copies - 1:
                 checkpoints.append((written, current_rss()))

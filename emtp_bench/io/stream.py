@@ -2,10 +2,12 @@
 
 A :class:`TableWriter` buffers appended rows until it holds ``row_group_rows`` of them and
 writes them as one row group (the last group holds the rest), so the bytes depend only on
-the rows and their order, never on how they were cut into appends. It holds at most about
-two row groups of rows. With the same row-group size, the file equals what
-:func:`emtp_bench.io.parquet.write_table` writes for the whole table at once; a table of at
-most ``row_group_rows`` rows gives the same bytes as ``write_table`` with its defaults.
+the rows and their order, never on how they were cut into appends. It holds the rows
+waiting for their row group as compressed Arrow IPC (about a sixth of their Arrow
+size), and about two row groups uncompressed while it writes one. With the same row-group
+size, the file equals what :func:`emtp_bench.io.parquet.write_table` writes for the whole
+table at once; a table of at most ``row_group_rows`` rows gives the same bytes as
+``write_table`` with its defaults.
 
 A table of more than ``file_row_groups`` row groups becomes a partitioned dataset: a
 directory ``NAME.parquet/`` of ``part-00000.parquet``, ``part-00001.parquet``, ... (each
@@ -28,6 +30,7 @@ from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.compute as pc
+import pyarrow.ipc
 import pyarrow.parquet as pq
 
 from emtp_bench.errors import EmtpError, OutputError
@@ -47,6 +50,23 @@ def part_files(path: Path) -> list[Path]:
     if path.is_dir():
         return sorted(p for p in path.glob("part-*.parquet") if p.is_file())
     return []
+
+
+def _pack(table: pa.Table) -> tuple[pa.Buffer, int]:
+    """``table`` as an Arrow IPC stream compressed whole with zstd, and its size: about a
+    sixth of its memory, and a copy (a table unpickled from a worker's message no longer
+    keeps the message alive). One compression call per table: compressing each buffer
+    (the IPC writer's own option) costs ten times more on a scene's small tables."""
+    sink = pa.BufferOutputStream()
+    with pa.ipc.new_stream(sink, table.schema) as writer:
+        writer.write_table(table)
+    raw = sink.getvalue()
+    return pa.compress(raw, codec="zstd", asbytes=False), raw.size
+
+
+def _unpack(packed: tuple[pa.Buffer, int]) -> pa.Table:
+    buffer, size = packed
+    return pa.ipc.open_stream(pa.decompress(buffer, size, codec="zstd")).read_all()
 
 
 class TableWriter:
@@ -75,7 +95,7 @@ class TableWriter:
         self.sort_key = sort_key
         self.options = dict(WRITE_OPTIONS if options is None else options)
         self.rows = 0  # rows written or buffered
-        self._buffer: list[pa.Table] = []
+        self._buffer: list[tuple[pa.Buffer, int]] = []  # appended rows, compressed IPC
         self._buffered = 0
         self._last_key = None
         self._parts: list[tuple[Path, int]] = []  # (temporary file, rows) of closed parts
@@ -101,15 +121,19 @@ class TableWriter:
             return
         if self.sort_key is not None:
             self._check_order(table.column(self.sort_key))
-        self._buffer.append(table)
+        self._buffer.append(_pack(table))
         self._buffered += table.num_rows
         self.rows += table.num_rows
         while self._buffered >= self.row_group_rows:
-            combined = pa.concat_tables(self._buffer).combine_chunks()
+            combined = self._buffered_table()
             self._write_group(combined.slice(0, self.row_group_rows))
             rest = combined.slice(self.row_group_rows)
-            self._buffer = [rest] if rest.num_rows else []
+            del combined
+            self._buffer = [_pack(rest)] if rest.num_rows else []
             self._buffered = rest.num_rows
+
+    def _buffered_table(self) -> pa.Table:
+        return pa.concat_tables([_unpack(b) for b in self._buffer]).combine_chunks()
 
     def _check_order(self, keys: pa.ChunkedArray) -> None:
         keys = keys.combine_chunks()
@@ -151,11 +175,7 @@ class TableWriter:
         try:
             if self._buffered or self.rows == 0:
                 # an empty table is one empty row group, as pyarrow writes it at once
-                rest = (
-                    pa.concat_tables(self._buffer).combine_chunks()
-                    if self._buffer
-                    else self.schema.empty_table()
-                )
+                rest = self._buffered_table() if self._buffer else self.schema.empty_table()
                 self._write_group(rest)
             self._buffer, self._buffered = [], 0
             self._close_part()
