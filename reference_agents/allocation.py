@@ -93,7 +93,7 @@ def open_jobs(
     when the implicit slots take ``slots`` (kept in the knowledge's memo until it changes;
     callers must not modify the lists)."""
     memo = knowledge.memo()
-    key = ("jobs", slots, me)  # one task per knowledge
+    key = ("jobs", task, slots, me)
     found = memo.get(key)
     if found is None:
         found = _open_jobs(task, knowledge, slots, me)

@@ -244,7 +244,7 @@ def list_command() -> None:
 def _summary_line(summary) -> str:
     return (
         f"{summary.agent}: {summary.episodes} episodes in {summary.seconds:.1f} s "
-        f"({summary.episodes_per_second:.1f} episodes/s)"
+        f"({summary.episodes_per_second:.1f} episodes/s, {summary.cpu_seconds:.1f} CPU-s)"
     )
 
 

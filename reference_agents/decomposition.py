@@ -217,7 +217,7 @@ class Decomposer:
         """The receptacle types every slot may use now (see :meth:`receptacles`); kept in
         the knowledge's memo until it changes."""
         memo = knowledge.memo()
-        key = ("slots", self.kind)  # one task and oracle per knowledge
+        key = ("slots", self.kind, self.task, self.oracle)
         slots = memo.get(key)
         if slots is None:
             slots = tuple(self.receptacles(knowledge, s) for s in range(self.task.n_slots))
@@ -252,7 +252,7 @@ class Decomposer:
     def final(self, knowledge: Knowledge) -> bool:
         """True when no slot's choice can change any more (memoised like :meth:`slots`)."""
         memo = knowledge.memo()
-        key = ("final", self.kind)
+        key = ("final", self.kind, self.task, self.oracle)
         done = memo.get(key)
         if done is None:
             done = all(self._final(knowledge, s) for s in range(self.task.n_slots))

@@ -24,6 +24,8 @@ from emtp_bench import EmtpError
 from emtp_bench.executors import check_executor, open_executor
 from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
 from emtp_bench.scoring.submission import validate
+from reference_agents.instruction import parse_instruction
+from reference_agents.prior import instances_of, prior_of
 from reference_agents.registry import parse_agent
 from reference_agents.team import OracleNeedsAnswersError, make_policy
 
@@ -54,6 +56,7 @@ def run_job(task: tuple[Sequence[str], Sequence[str]]) -> JobResult:
     cpu = dict.fromkeys(agents, 0.0)
     for episode_id in episode_ids:
         context = episodes.context(episode_id)
+        _warm_up(context, reader)
         for agent in agents:
             start, start_cpu = time.perf_counter(), time.process_time()
             policy = make_policy(agent, reader=reader)
@@ -62,6 +65,14 @@ def run_job(task: tuple[Sequence[str], Sequence[str]]) -> JobResult:
             seconds[agent] += time.perf_counter() - start
             cpu[agent] += time.process_time() - start_cpu
     return [(agent, lines[agent], seconds[agent], cpu[agent]) for agent in agents]
+
+
+def _warm_up(context, reader: str) -> None:
+    """Build what every agent of an episode shares (the instruction's reading, the map
+    prior and instance table of its world) before the agents' rollouts are timed."""
+    parse_instruction(context.instruction, context.kb, reader)
+    prior_of(context.world)
+    instances_of(context.world)
 
 
 def _chunks(episodes: SplitEpisodes, ids: Sequence[str], size: int = CHUNK) -> list[list[str]]:
@@ -82,8 +93,8 @@ def _chunks(episodes: SplitEpisodes, ids: Sequence[str], size: int = CHUNK) -> l
 @dataclass(frozen=True)
 class RunSummary:
     """One agent's run: ``seconds`` is the time its rollouts took and ``cpu_seconds`` the
-    CPU time of the processes that ran them (each summed over workers; the first rollouts
-    on a world also build what every agent then shares)."""
+    CPU time of the processes that ran them (each summed over workers; what the agents of
+    an episode share is built before they are timed, the world's compilation aside)."""
 
     agent: str
     episodes: int

@@ -126,7 +126,7 @@ def test_decomposers_fill_each_slot_on_its_own(tidy: Path) -> None:
     knowledge = _fresh_knowledge(tidy)[1].controllers[0].private  # nothing seen yet
     assert Decomposer("ftd", task).slots(knowledge) == (("Shelf",), ("Cabinet",), ("Drawer",))
     assert Decomposer("dtd", task).slots(knowledge) == (("Shelf",), ("Cabinet",), ("Drawer",))
-    knowledge.failed.add((PUT, "Book", "Shelf"))  # a put of the book on a shelf failed
+    knowledge.mark_failed(PUT, "Book", "Shelf")  # a put of the book on a shelf failed
     assert Decomposer("dtd", task).slots(knowledge) == (("Desk",), ("Cabinet",), ("Drawer",))
     assert Decomposer("ftd", task).slots(knowledge)[0] == ("Shelf",)  # FTD never revises
     oracle = Decomposer("oracle", task, (("Desk",), ("Cabinet", "Drawer"), ("Shelf",)))
