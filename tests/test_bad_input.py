@@ -222,6 +222,7 @@ CASES: list[tuple[str, str, tuple[str, ...]]] = [
     ("emtp-agents", "suite --split {split} --runs {read_only}/runs", ("{read_only}",)),
     ("emtp-agents", "learn export --split {missing} --out o", ("{missing}",)),
     ("emtp-agents", "learn train --data {missing} --out m", ("{missing}",)),
+    ("emtp-agents", "learn evaluate --model {missing} --data d", ("{missing}",)),
     ("emtp-agents", "report --split {split} --runs {missing}", ("'--runs'", "does not exist")),
     ("emtp-agents", "report --split {split} --runs {runs}", ("'--runs'", "no submissions")),
     ("emtp-agents", "report --split {file} --runs {runs}", ("'--split'", "is a file")),
