@@ -69,7 +69,7 @@ def test_an_existing_file_wins_over_a_name(tmp_path, monkeypatch):
 def test_an_unknown_recipe_name_suggests_the_closest(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(
-        InputError, match=r"shipped recipe \(default, paper, tiny\); did you mean 'tiny'"
+        InputError, match=r"shipped recipe \(default, million, paper, tiny\); did you mean 'tiny'"
     ):
         load_recipe("tiyn")
 
