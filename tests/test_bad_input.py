@@ -8,6 +8,7 @@ non-zero exit code and no traceback. Ctrl-C during a run with worker processes e
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -302,6 +303,15 @@ def _living(pgid: int) -> list[str]:
     return [line for line in listing.splitlines() if line.split()[1:2] != ["Z"]]
 
 
+def _spooled(runs: Path) -> bool:
+    """Whether a suite writing into ``runs`` has spooled a line (a job came back)."""
+    for spool in runs.glob("*.spool*"):
+        with contextlib.suppress(FileNotFoundError):
+            if spool.stat().st_size > 0:
+                return True
+    return False
+
+
 def test_ctrl_c_during_a_suite_aborts_cleanly(places, tmp_path):
     """SIGINT to the whole process group, as a terminal's Ctrl-C sends it."""
     if shutil.which("ps") is None:
@@ -316,11 +326,11 @@ def test_ctrl_c_during_a_suite_aborts_cleanly(places, tmp_path):
         start_new_session=True,
         env=env,
     )
-    # Ctrl-C once the first agent ("random") is written: the workers are up and busy
-    first = tmp_path / "runs" / "random.jsonl"
+    # Ctrl-C once the first rolled-out lines are spooled: the workers are up and busy
+    runs = tmp_path / "runs"
     deadline = time.monotonic() + 120  # a guard against a hang, not a measurement
-    while not first.is_file() and process.poll() is None:
-        assert time.monotonic() < deadline, "the first submission was never written"
+    while not _spooled(runs) and process.poll() is None:
+        assert time.monotonic() < deadline, "no rolled-out line was ever spooled"
         time.sleep(0.1)
     assert process.poll() is None, process.communicate()
     assert len(_living(process.pid)) >= 3  # the suite and its 2 workers
