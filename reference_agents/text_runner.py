@@ -37,6 +37,7 @@ class TextRunSummary:
     seconds: float
     out: Path
     totals: dict[str, float] = field(default_factory=dict)
+    cpu_seconds: float = 0.0  # CPU seconds of this process (all its threads) for the run
 
     @property
     def episodes_per_second(self) -> float:
@@ -96,13 +97,13 @@ def run_text_split(
                     totals[key] += value
         return episode_id, submission_text(line)
 
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     if concurrency == 1:
         lines = dict(map(one, ids))
     else:
         with ThreadPoolExecutor(max_workers=concurrency) as pool:
             lines = dict(pool.map(one, ids))
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - start_cpu
     out = Path(out)
     write_submission(out, lines, episodes)
-    return TextRunSummary(name, len(ids), seconds, out, totals)
+    return TextRunSummary(name, len(ids), seconds, out, totals, cpu)

@@ -216,6 +216,7 @@ ALLOWED = (
     "emtp_bench",  # only `from emtp_bench import make_env, load, EmtpError`
     "emtp_bench.cli.common",  # the shared CLI style (errors, options, path types)
     "emtp_bench.processes",  # worker pools that leave Ctrl-C to the parent
+    "emtp_bench.executors",  # the same jobs on local worker pools or a dask cluster
     "emtp_bench.scoring.split",
     "emtp_bench.scoring.submission",
     "emtp_bench.scoring.score",

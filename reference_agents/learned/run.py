@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing
+import resource
 import time
 from pathlib import Path
 
@@ -22,6 +23,13 @@ def _load(split_dir: str, model_dir: str, variant: str):
     model, _ = load_model(model_dir)
     episodes = SplitEpisodes(split_dir)
     return episodes, LearnedAgent(model, episodes.split, variant)
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds (user + system) of this process and of its waited-for children."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _init(split_dir: str, model_dir: str, variant: str) -> None:
@@ -55,7 +63,7 @@ def run_learned(
     ids = sorted(episode_ids) if episode_ids is not None else episodes.episode_ids
     ids = ids[:limit] if limit is not None else ids
     lines = {}
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), _cpu_seconds()
     with _progress_bar(progress, name, len(ids)) as advance:
         if workers > 1 and len(ids) > 1:
             context = multiprocessing.get_context("fork")
@@ -68,7 +76,7 @@ def run_learned(
             for episode_id in ids:
                 lines[episode_id] = submission_text(agent.run(episode_id))
                 advance(1)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, _cpu_seconds() - start_cpu
     out = Path(out)
     write_submission(out, lines, episodes)
-    return RunSummary(name, len(ids), seconds, out)
+    return RunSummary(name, len(ids), seconds, out, cpu)
