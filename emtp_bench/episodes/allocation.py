@@ -75,6 +75,22 @@ class _AgentCostsReference:
         return self._best[key]
 
 
+def _refined(heap: list[tuple], costs) -> Iterator[tuple[int, int, Allocation]]:
+    """Best-first search from ``heap`` of ``(bound makespan, bound total, 0, subsets)``
+    entries: a popped bound is replaced by the subsets' exact best orders (``costs.best``),
+    and exact entries come out as ``(makespan, total, allocation)`` in increasing order."""
+    heapq.heapify(heap)
+    while heap:
+        makespan, total, exact, item = heapq.heappop(heap)
+        if exact:
+            yield makespan, total, item
+            continue
+        best = [costs.best(a, s) for a, s in enumerate(item)]
+        if all(c < UNREACHABLE for c, _o in best):
+            cs = [c for c, _o in best]
+            heapq.heappush(heap, (max(cs), sum(cs), 1, tuple(o for _c, o in best)))
+
+
 def allocations_reference(
     routes: Routes, starts: Sequence[int]
 ) -> Iterator[tuple[int, int, Allocation]]:
@@ -87,16 +103,7 @@ def allocations_reference(
         bounds = [costs.bound(a, s) for a, s in enumerate(subsets)]
         if max(bounds) < UNREACHABLE:
             heap.append((max(bounds), sum(bounds), 0, subsets))
-    heapq.heapify(heap)
-    while heap:
-        makespan, total, exact, item = heapq.heappop(heap)
-        if exact:
-            yield makespan, total, item
-            continue
-        best = [costs.best(a, s) for a, s in enumerate(item)]
-        if all(c < UNREACHABLE for c, _o in best):
-            cs = [c for c, _o in best]
-            heapq.heappush(heap, (max(cs), sum(cs), 1, tuple(o for _c, o in best)))
+    yield from _refined(heap, costs)
 
 
 @functools.lru_cache(maxsize=64)
@@ -175,13 +182,4 @@ def allocations(routes: Routes, starts: Sequence[int]) -> Iterator[tuple[int, in
         top = max(bounds)
         if top < UNREACHABLE:
             heap.append((top, sum(bounds), 0, subsets))
-    heapq.heapify(heap)
-    while heap:
-        makespan, total, exact, item = heapq.heappop(heap)
-        if exact:
-            yield makespan, total, item
-            continue
-        best = [costs.best(a, s) for a, s in enumerate(item)]
-        if all(c < UNREACHABLE for c, _o in best):
-            cs = [c for c, _o in best]
-            heapq.heappush(heap, (max(cs), sum(cs), 1, tuple(o for _c, o in best)))
+    yield from _refined(heap, costs)
