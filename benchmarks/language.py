@@ -282,9 +282,17 @@ def recipe_figures(opts, parser: InstructionParser, examples: list) -> None:
         f"  paraphrases parsed back to their task: {back}/{len(texts)} "
         f"(with scene types {back_g}/{len(texts)})"
     )
-    templates = [[row.instruction] for row in rows]
-    generated = [[*row.paraphrases] for row in rows]
-    both = [[row.instruction, *row.paraphrases] for row in rows]
+    report_language(
+        [(row.instruction, list(row.paraphrases)) for row in rows], examples, recipe.seed
+    )
+
+
+def report_language(tasks: list[tuple[str, list[str]]], examples: list, seed: int) -> None:
+    """Diversity (whole and at ALFRED valid's size) and grammar of ``(template,
+    paraphrases)`` per task, beside ALFRED's valid task descriptions."""
+    templates = [[template] for template, _ in tasks]
+    generated = [paraphrases for _, paraphrases in tasks]
+    both = [[template, *paraphrases] for template, paraphrases in tasks]
     human = group_texts(e for e in examples if e.split.startswith("valid"))
     size = sum(len(v) for v in human.values())
     print_diversity(
@@ -295,8 +303,8 @@ def recipe_figures(opts, parser: InstructionParser, examples: list) -> None:
             ("ALFRED valid task_desc", diversity(human)),
         ]
     )
-    matched(generated, size, recipe.seed)
-    matched(both, size, recipe.seed, "templates + paraphrases")
+    matched(generated, size, seed)
+    matched(both, size, seed, "templates + paraphrases")
     print_grammar("templates", [t for group in templates for t in group])
     print_grammar("paraphrases", [t for group in generated for t in group])
 
@@ -355,24 +363,8 @@ def build_figures(directory: Path, examples: list) -> None:
         f"  paraphrases parsed back to their task: {back}/{len(items)} "
         f"(with scene types {back_g}/{len(items)})"
     )
-    templates = [[r.instruction] for r in rows.itertuples()]
-    generated = [list(r.paraphrases) for r in rows.itertuples()]
-    both = [[r.instruction, *r.paraphrases] for r in rows.itertuples()]
-    human = group_texts(e for e in examples if e.split.startswith("valid"))
-    size = sum(len(v) for v in human.values())
-    print_diversity(
-        [
-            ("paraphrases", diversity(generated)),
-            ("templates + paraphrases", diversity(both)),
-            ("templates", diversity(templates)),
-            ("ALFRED valid task_desc", diversity(human)),
-        ]
-    )
-    seed = load_recipe(directory / "recipe.yaml").seed
-    matched(generated, size, seed)
-    matched(both, size, seed, "templates + paraphrases")
-    print_grammar("templates", [t for group in templates for t in group])
-    print_grammar("paraphrases", texts)
+    tasks = [(r.instruction, list(r.paraphrases)) for r in rows.itertuples()]
+    report_language(tasks, examples, load_recipe(directory / "recipe.yaml").seed)
     print(f"  {time.process_time() - cpu:.0f} CPU-s")
 
 
