@@ -28,9 +28,9 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.dataset as ds
-import pyarrow.parquet as pq
 from memory import MemorySampler, cpu_seconds, current_rss
 
+from emtp_bench.io.parquet import read_table
 from emtp_bench.io.stream import TableWriter
 from emtp_bench.pipeline import build as pipeline_build
 
@@ -45,10 +45,10 @@ ID_COLUMNS = {
 def per_scene(dataset: Path, split: str) -> list[dict[str, pa.Table]]:
     """The split's tables cut into one dict of tables per scene, in scene-id order."""
     tables = {
-        name: pq.read_table(dataset / split / f"{name}.parquet")
+        name: read_table(dataset / split / f"{name}.parquet")
         for name in ("tasks", "episodes", "demonstrations")
     }
-    scenes = pq.read_table(dataset / "scenes.parquet")
+    scenes = read_table(dataset / "scenes.parquet")
     episode_ids = tables["episodes"].column("episode_id")
     if not tables["demonstrations"].column("episode_id").equals(episode_ids):
         raise SystemExit("demonstrations and episodes do not pair up row by row")

@@ -28,6 +28,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from emtp_bench.io.atomic import atomic_write_bytes
+from emtp_bench.io.parquet import read_table
 from emtp_bench.rng import make_rng
 
 
@@ -65,7 +66,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args()
     split = args.split
-    episodes = pq.read_table(split / "episodes.parquet")
+    episodes = read_table(split / "episodes.parquet")
     keep = pc.and_(
         pc.is_in(episodes["task_type"], pa.array(sorted(set(args.types.split(","))))),
         pc.is_in(episodes["setting"], pa.array(sorted(set(args.settings.split(","))))),
@@ -85,8 +86,8 @@ def main() -> None:
     rng = make_rng(0, "subsample", split.name)
     rows = stratified(keys, n, rng) if n < episodes.num_rows else list(range(n))
     out = args.out or split.parent / f"{split.name}_sub{args.episodes}"
-    demos = pq.read_table(split / "demonstrations.parquet")
-    tasks = pq.read_table(split / "tasks.parquet")
+    demos = read_table(split / "demonstrations.parquet")
+    tasks = read_table(split / "tasks.parquet")
     ordered = sorted(rows, key=lambda r: episodes["episode_id"][r].as_py())
     for part in range(args.parts):
         mine = sorted(ordered[part :: args.parts])

@@ -157,10 +157,14 @@ class SplitDirectory(click.Path):
         super().__init__(exists=True, file_okay=False, path_type=Path)
 
     def convert(self, value: Any, param, ctx) -> Path:
+        from emtp_bench.io.parquet import table_exists
+
         path = Path(super().convert(value, param, ctx))
-        if not (path / "episodes.parquet").is_file():
+        if not table_exists(path / "episodes.parquet"):
             inside = sorted(
-                p.name for p in path.iterdir() if p.is_dir() and (p / "episodes.parquet").is_file()
+                p.name
+                for p in path.iterdir()
+                if p.is_dir() and table_exists(p / "episodes.parquet")
             )
             hint = f"; it holds the splits {', '.join(inside)}" if inside else ""
             self.fail(

@@ -30,6 +30,20 @@ def sha256_file(path: Path) -> str:
     return digest.hexdigest()
 
 
+def table_sha256(path: Path) -> str:
+    """sha256 of a table: its Parquet file's, or for a partitioned dataset the sha256 of
+    its parts' hex digests in part order."""
+    from emtp_bench.io.stream import part_files
+
+    path = Path(path)
+    if path.is_file():
+        return sha256_file(path)
+    files = part_files(path)
+    if not files:
+        raise InputError(path, None, "an existing Parquet file or partitioned dataset")
+    return hashlib.sha256("".join(sha256_file(f) for f in files).encode()).hexdigest()
+
+
 def schema_fingerprint(path: Path) -> str:
     """sha256 of a Parquet file's Arrow schema (names, types, nullability; no metadata)."""
     import pyarrow.parquet as pq

@@ -17,8 +17,9 @@ from typing import Any
 from pettingzoo import ParallelEnv
 
 from emtp_bench.errors import EmtpError, InputError, UnknownNameError
-from emtp_bench.io.parquet import read_table
+from emtp_bench.io.parquet import read_table, table_exists
 from emtp_bench.learnable.env import LearnableParallelEnv
+from emtp_bench.learnable.semantic_map import world_visibility
 from emtp_bench.learnable.spaces import MAX_AGENTS, action_space_of, observation_space
 from emtp_bench.learnable.vocab import Instruction
 from emtp_bench.records.task import TaskRow
@@ -38,7 +39,7 @@ def _instructions(tasks_path: Path, mtime: float) -> dict[str, Instruction]:
 def instructions_of(split_dir: Path | str) -> dict[str, Instruction]:
     """task id -> :class:`Instruction` of a full split (its ``tasks.parquet``)."""
     path = Path(split_dir) / "tasks.parquet"
-    if not path.is_file():
+    if not table_exists(path):
         raise InputError(
             Path(split_dir),
             None,
@@ -63,12 +64,14 @@ def make_learnable_env(
     instruction = instructions_of(data.path).get(info.task_id)
     if instruction is None:
         raise InputError(data.path / "tasks.parquet", None, f"the task '{info.task_id}'")
+    world = data.world_of(info)
+    world_visibility(world, data.world(info.scene_id))  # compiled, before the env reads it
     return LearnableParallelEnv(
         spec,
         instruction,
         communication=communication,
         action_space=action_space,
-        world=data.world_of(info),
+        world=world,
         render_mode=render_mode,
         max_agents=max_agents,
     )

@@ -26,6 +26,7 @@ import pandas as pd
 
 from emtp_bench.errors import InputError
 from emtp_bench.io.manifest import Manifest
+from emtp_bench.io.parquet import read_frame
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.pipeline.recipe import SPLIT_NAMES
 from emtp_bench.scenes.fixtures import fixture_of
@@ -143,8 +144,8 @@ def audit(dataset: Path) -> Audit:
     splits = {}
     for split in SPLIT_NAMES:
         kinds = {s.scene_id: s.kind for s in scenes if assignment.get(s.scene_id) == split}
-        tasks = pd.read_parquet(dataset / split / "tasks.parquet")
-        episodes = pd.read_parquet(dataset / split / "episodes.parquet")
+        tasks = read_frame(dataset / split / "tasks.parquet")
+        episodes = read_frame(dataset / split / "episodes.parquet")
         splits[split] = audit_split(kb, tasks, episodes, rooms, kinds)
     provenance = Manifest.read(dataset).provenance
     mined = Manifest.read(dataset / "kb").provenance.get("floor_plans_mined", [])

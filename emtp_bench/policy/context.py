@@ -6,9 +6,8 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
-
 from emtp_bench.errors import EmtpError, UnknownNameError
+from emtp_bench.io.parquet import read_table
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.scoring.split import SplitData
 from emtp_bench.sim.episode import EpisodeSpec
@@ -43,10 +42,11 @@ class EpisodeContext:
 def _instructions(split_dir: Path) -> dict[str, str]:
     path = split_dir / "episodes.parquet"
     try:
-        frame = pd.read_parquet(path, columns=["episode_id", "instruction"])
-    except (OSError, ValueError, KeyError) as exc:
+        table = read_table(path, columns=["episode_id", "instruction"])
+    except EmtpError as exc:
         raise EmtpError(f"{path}: cannot read the episodes' instructions ({exc})") from None
-    return dict(zip(frame["episode_id"], frame["instruction"], strict=True))
+    ids, texts = (table.column(name).to_pylist() for name in ("episode_id", "instruction"))
+    return dict(zip(ids, texts, strict=True))
 
 
 class SplitEpisodes:

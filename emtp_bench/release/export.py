@@ -35,7 +35,8 @@ from pathlib import Path
 from emtp_bench.errors import InputError, OutputError
 from emtp_bench.io.atomic import atomic_write_text, publish_mode
 from emtp_bench.io.manifest import MANIFEST_NAME, Manifest, sha256_file
-from emtp_bench.io.parquet import read_table, write_records
+from emtp_bench.io.parquet import read_table, table_rows, write_records
+from emtp_bench.io.stream import part_files
 from emtp_bench.pipeline.layout import SPLIT_TABLES
 from emtp_bench.pipeline.recipe import SPLIT_NAMES
 from emtp_bench.pipeline.validate import validate_dataset
@@ -78,12 +79,28 @@ def _check_paths(dataset: Path, out: Path, answers: Path) -> None:
 
 
 def release_secret(dataset: Path, withheld: Sequence[str]) -> bytes:
-    """The numbering key: sha256 over the withheld splits' full tables (never published)."""
+    """The numbering key: sha256 over the withheld splits' full tables, file by file (a
+    partitioned table's parts in order); never published."""
     digest = hashlib.sha256()
     for split in withheld:
         for table in SPLIT_TABLES:
-            digest.update(sha256_file(dataset / split / f"{table}.parquet").encode())
+            for path in part_files(dataset / split / f"{table}.parquet"):
+                digest.update(sha256_file(path).encode())
     return digest.digest()
+
+
+def _copy_table(source: Path, target: Path) -> None:
+    """Copy a table byte for byte: a Parquet file or a partitioned dataset's directory."""
+    if source.is_dir():
+        shutil.copytree(source, target)
+    else:
+        shutil.copy2(source, target)
+
+
+def _table_path(rel: str) -> str:
+    """The table a manifest entry belongs to: a part's partitioned dataset, else itself."""
+    parent = rel.rpartition("/")[0]
+    return parent if parent.endswith(".parquet") else rel
 
 
 def _order(secret: bytes, keys: Sequence[str]) -> list[str]:
@@ -149,7 +166,6 @@ def _write_public(
     dataset: Path, root: Path, withheld: tuple[str, ...]
 ) -> tuple[ReleaseReport, list[AnswerRow]]:
     report = ReleaseReport(root, Path(), "", withheld)
-    manifest = Manifest.read(dataset)
     shutil.copytree(dataset / "kb", root / "kb")
     for name in COPIED_FILES:
         shutil.copy2(dataset / name, root / name)
@@ -163,10 +179,8 @@ def _write_public(
         (root / split).mkdir()
         if split not in withheld:
             for table in SPLIT_TABLES:
-                shutil.copy2(
-                    dataset / split / f"{table}.parquet", root / split / f"{table}.parquet"
-                )
-            report.episodes[split] = manifest.files[f"{split}/episodes.parquet"]["rows"]
+                _copy_table(dataset / split / f"{table}.parquet", root / split / f"{table}.parquet")
+            report.episodes[split] = table_rows(dataset / split / "episodes.parquet")
             continue
         episodes = [
             EpisodeRow(**r)
@@ -254,7 +268,7 @@ def _finish(dataset: Path, root: Path, report: ReleaseReport) -> None:
         f"{s}/{t}.parquet" for s in report.withheld for t in SPLIT_TABLES
     }
     for rel, entry in sorted(source.files.items()):
-        if rel not in regenerated and rel != "README.md":
+        if _table_path(rel) not in regenerated and rel != "README.md":
             manifest.add(root, root / rel, entry.get("rows"))
     manifest.add(root, root / "scenes.parquet", read_table(root / "scenes.parquet").num_rows)
     manifest.add(root, root / "splits.json", None)

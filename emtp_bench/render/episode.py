@@ -9,10 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import pyarrow.parquet as pq
-
 from emtp_bench.errors import EmtpError
-from emtp_bench.io.parquet import read_table
+from emtp_bench.io.parquet import read_table, table_exists
 from emtp_bench.records.episode import DemonstrationRow
 from emtp_bench.render.save import picture_format
 from emtp_bench.render.scene import render_scene
@@ -34,12 +32,12 @@ def episode_text(split: SplitData, info: EpisodeInfo) -> EpisodeText:
     """The instruction (episodes.parquet), the reference answer and the masked types
     (tasks.parquet beside it; without one, the goal's receptacle types and the types of
     the removed instances)."""
-    episodes = pq.read_table(split.episodes_path, columns=["episode_id", "instruction"]).to_pylist()
+    episodes = read_table(split.episodes_path, columns=["episode_id", "instruction"]).to_pylist()
     instruction = next(r["instruction"] for r in episodes if r["episode_id"] == info.episode_id)
     tasks_path = split.path / "tasks.parquet"
-    if tasks_path.is_file():
+    if table_exists(tasks_path):
         columns = ["task_id", "answers", "masked_types"]
-        for row in pq.read_table(tasks_path, columns=columns).to_pylist():
+        for row in read_table(tasks_path, columns=columns).to_pylist():
             if row["task_id"] == info.task_id:
                 return EpisodeText(instruction, tuple(row["answers"]), tuple(row["masked_types"]))
     clauses = info.goal.clauses if info.goal is not None else ()
@@ -96,7 +94,7 @@ def render_episode(split_dir: Path, episode_id: str, out: Path, dpi: int = 150) 
     spec = split.spec(episode_id)
     info = split.episodes[episode_id]
     demos_path = Path(split_dir) / "demonstrations.parquet"
-    if not demos_path.is_file():
+    if not table_exists(demos_path):
         raise EmtpError(
             f"{demos_path}: no expert demonstrations there (a public split has none); "
             "draw a submission with 'render rollout'"

@@ -11,11 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import pyarrow.parquet as pq
-
-from emtp_bench.errors import InputError
+from emtp_bench.errors import EmtpError, InputError
 from emtp_bench.io.manifest import MANIFEST_NAME, Manifest, sha256_file
-from emtp_bench.io.parquet import read_table
+from emtp_bench.io.parquet import read_table, table_schema
 from emtp_bench.records.release import AnswerRow, PublicEpisodeRow
 
 PUBLIC_TABLE = PublicEpisodeRow.__table_name__  # type: ignore[attr-defined]
@@ -26,8 +24,8 @@ def is_public_split(split_dir: Path | str) -> bool:
     """Whether ``split_dir/episodes.parquet`` is a released split's (answers withheld)."""
     path = Path(split_dir) / "episodes.parquet"
     try:
-        metadata = pq.read_schema(path).metadata or {}
-    except (OSError, ValueError):
+        metadata = table_schema(path).metadata or {}
+    except EmtpError:
         return False
     return metadata.get(b"table", b"").decode() == PUBLIC_TABLE
 

@@ -11,7 +11,7 @@ from typing import Any
 
 from emtp_bench.errors import InputError, OutputError
 from emtp_bench.io.atomic import atomic_write_text
-from emtp_bench.io.manifest import sha256_file, versions
+from emtp_bench.io.manifest import sha256_file, table_sha256, versions
 from emtp_bench.io.parquet import write_records
 from emtp_bench.records.scoring import ResultRow
 from emtp_bench.scoring.intervals import cluster_bootstrap_many
@@ -147,12 +147,13 @@ class ScoreReport:
 
 def provenance(split: SplitData, submission: Path) -> dict[str, Any]:
     """What was scored, by content: sha256 of the dataset's manifest, of the split's
-    episodes and of the submission, the split's name, and package versions. No path as
-    typed, so scoring the same files through another path gives identical bytes."""
+    episodes (:func:`~emtp_bench.io.manifest.table_sha256`) and of the submission, the
+    split's name, and package versions. No path as typed, so scoring the same files
+    through another path gives identical bytes."""
     return {
         "split_name": split.path.resolve().name,
         "split_manifest_sha256": split.manifest_sha256(),
-        "episodes_sha256": sha256_file(split.episodes_path),
+        "episodes_sha256": table_sha256(split.episodes_path),
         "submission_sha256": sha256_file(submission),
         "versions": versions(),
     }

@@ -1,7 +1,8 @@
 """Load a built split for scoring: episodes, their scenes and the interaction rules.
 
 A split directory ``DIR/<recipe>/<split>/`` holds ``episodes.parquet``; its parent holds
-``scenes.parquet``, ``rules.json`` and ``manifest.json``. A public split of a release
+``scenes.parquet``, ``rules.json`` and ``manifest.json``. Each table is a Parquet file or a
+partitioned dataset (a directory of parts, :mod:`emtp_bench.io.stream`). A public split of a release
 (docs/release.md) holds no goals: with its private answer key (``answers``) it scores as
 the full split does; without, its episodes run in the environment but cannot be scored
 (``goal`` is None).
@@ -15,7 +16,7 @@ from pathlib import Path
 
 from emtp_bench.errors import InputError, UnknownNameError
 from emtp_bench.io.manifest import MANIFEST_NAME, sha256_file
-from emtp_bench.io.parquet import read_table
+from emtp_bench.io.parquet import read_table, table_exists
 from emtp_bench.records.episode import EpisodeRow
 from emtp_bench.records.release import PublicEpisodeRow
 from emtp_bench.scenes.scatter import Move, scattered_moves
@@ -66,7 +67,7 @@ class SplitData:
 
     def __init__(self, split_dir: Path | str, answers: Path | str | None = None):
         self.path = Path(split_dir)
-        if not (self.path / "episodes.parquet").is_file():
+        if not table_exists(self.path / "episodes.parquet"):
             raise InputError(self.path, None, "a split directory holding episodes.parquet")
         self.episodes_path = self.path / "episodes.parquet"
         self.scenes_path = _locate(self.path, "scenes.parquet")

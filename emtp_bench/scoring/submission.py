@@ -308,7 +308,7 @@ def unknown_ids_problem(unknown: list[tuple[int, str]], split) -> str:
 
 def _sibling_holding(split_dir: Path, ids: set[str]) -> tuple[Path | None, int]:
     """The sibling split directory holding most of ``ids``, and how many it holds."""
-    import pyarrow.parquet as pq
+    from emtp_bench.io.parquet import read_table, table_exists
 
     best: tuple[Path | None, int] = (None, 0)
     parent = Path(split_dir).parent
@@ -316,11 +316,11 @@ def _sibling_holding(split_dir: Path, ids: set[str]) -> tuple[Path | None, int]:
         return best
     for candidate in sorted(parent.iterdir()):
         episodes = candidate / "episodes.parquet"
-        if candidate.resolve() == Path(split_dir).resolve() or not episodes.is_file():
+        if candidate.resolve() == Path(split_dir).resolve() or not table_exists(episodes):
             continue
         try:
-            known = set(pq.read_table(episodes, columns=["episode_id"]).column(0).to_pylist())
-        except (OSError, KeyError, ValueError):
+            known = set(read_table(episodes, columns=["episode_id"]).column(0).to_pylist())
+        except EmtpError:
             continue
         held = len(ids & known)
         if held > best[1]:
