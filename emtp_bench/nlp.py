@@ -43,7 +43,11 @@ class CachedPipeline:
         texts = list(texts)
         docs = self._docs
         missing = [t for t in dict.fromkeys(texts) if t not in docs]
-        fresh = dict(zip(missing, self.nlp.pipe(missing, batch_size=batch_size), strict=True))
+        fresh = (
+            dict(zip(missing, self.nlp.pipe(missing, batch_size=batch_size), strict=True))
+            if missing
+            else {}
+        )
         out = []
         for text in texts:
             doc = fresh.get(text)

@@ -20,6 +20,8 @@ from emtp_bench.episodes.chains import Stage
 from emtp_bench.episodes.paths import ExpertError
 from emtp_bench.episodes.spacetime import (
     Reservations,
+    _reconstruct,
+    _reconstruct_compiled,
     _search_compiled,
     _search_reference,
     plan_agent,
@@ -149,6 +151,30 @@ def test_compiled_space_time_search_equals_the_reference(case):
     assert (reference is None) == (compiled is None)
     if reference is not None:
         assert np.array_equal(np.array(reference), compiled)
+
+
+@settings(max_examples=200, deadline=None)
+@given(search_cases())
+def test_compiled_walk_back_equals_the_reference(case):
+    """The compiled reconstruction picks the same actions from the same layers."""
+    cells, tracks, goals, start, horizon = case
+    world = World(make_scene("search", cells), RULES)
+    world.poses = tuple(frozenset(states) for states in goals)
+    stages = [Stage(PICKUP, ("Thing",), np.unique(s), (k,)) for k, s in enumerate(goals)]
+    reserved = Reservations(world.grid.n_cells)
+    for track in tracks:
+        reserved.add(track)
+    goal_masks = np.zeros((len(goals), world.n_states), dtype=bool)
+    for k, states in enumerate(goals):
+        goal_masks[k, states] = True
+    reserved.mask(horizon + 1)
+    layers = _search_reference(world, start, goal_masks, reserved, horizon)
+    if layers is None:
+        return
+    reference = _reconstruct(world, stages, layers, reserved, goal_masks)
+    assert _reconstruct_compiled(world, stages, layers, reserved, goal_masks) == reference
+    compiled_layers = _search_compiled(world, start, goal_masks, reserved, horizon)
+    assert _reconstruct_compiled(world, stages, compiled_layers, reserved, goal_masks) == reference
 
 
 @settings(max_examples=60, deadline=None)

@@ -183,6 +183,20 @@ def test_parse_many_matches_parse_and_garbage_can_reads_as_throw(parser):
     assert parsed.canonical_actions() == ("throw",)
 
 
+def test_parses_are_remembered_per_text_and_scene(kb, parser):
+    texts = [t for t, *_ in PARSES]
+    scene = ["Apple", "Fridge", "CounterTop", "Sink"]
+    fresh = InstructionParser(kb, nlp=parser.nlp)
+    first = fresh.parse_many(texts + texts[:3])
+    assert first == fresh.parse_many(texts + texts[:3])
+    assert first[len(texts) :] == first[:3]
+    in_scene = [fresh.parse(t, scene) for t in texts]
+    other = InstructionParser(kb, nlp=parser.nlp)
+    assert in_scene == [other.parse(t, scene) for t in texts]
+    assert first[: len(texts)] == [other.parse(t) for t in texts]
+    assert len(fresh._parses) == 2 * len(set(texts))  # keyed by the scene too
+
+
 # paraphrases --------------------------------------------------------------------------------
 def test_paraphrases_are_deterministic_and_faithful(paraphraser, parser):
     first = paraphraser.paraphrase_many(SPECS, n=6, seed=0)

@@ -12,6 +12,7 @@ bad-input policy can count them.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Callable
@@ -102,6 +103,37 @@ def _describe(value: Any) -> str:
     return f"{type(value).__name__} {text}"
 
 
+def _field(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+@functools.lru_cache(maxsize=4096)
+def _known_type(name: str) -> ObjectName | None:
+    """:func:`normalize_type` of ``name``, or None for a name that is not a type."""
+    try:
+        return normalize_type(name)
+    except UnknownNameError:
+        return None
+
+
+def _object_pose(raw: Any) -> ObjectPose | None:
+    """The pose of ``raw`` when it is well formed with float coordinates and a known type;
+    None otherwise (the checked reading then names the problem)."""
+    if type(raw) is not dict:
+        return None
+    name = raw.get("objectName")
+    position = raw.get("position")
+    if type(name) is not str or type(position) is not dict:
+        return None
+    x, y, z = position.get("x"), position.get("y"), position.get("z")
+    if type(x) is not float or type(y) is not float or type(z) is not float:
+        return None
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        return None
+    otype = _known_type(name.split("_")[0])
+    return None if otype is None else ObjectPose(name, otype, x, y, z)
+
+
 class _Fields:
     """Typed access to a JSON object that raises AlfredError naming the field."""
 
@@ -109,16 +141,17 @@ class _Fields:
         self.path = path
 
     def get(self, obj: Any, key: str, kind: type | tuple[type, ...], where: str, expected: str):
-        name = f"{where}.{key}" if where else key
         if not isinstance(obj, dict):
             raise AlfredError(self.path, where or "<root>", "a JSON object", _describe(obj))
         if key not in obj:
-            raise AlfredError(self.path, name, expected, MISSING)
+            raise AlfredError(self.path, _field(where, key), expected, MISSING)
         value = obj[key]
         if kind is float or kind == (int, float):
-            return self.number(value, name, expected, integral=kind is not float)
+            if type(value) is float and math.isfinite(value):
+                return value
+            return self.number(value, _field(where, key), expected, integral=kind is not float)
         if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
-            raise AlfredError(self.path, name, expected, _describe(value))
+            raise AlfredError(self.path, _field(where, key), expected, _describe(value))
         return value
 
     def number(self, value: Any, name: str, expected: str, integral: bool = False) -> float:
@@ -136,6 +169,9 @@ class _Fields:
         return number
 
     def object_type(self, name: str, field: str) -> ObjectName:
+        known = _known_type(name)
+        if known is not None:
+            return known
         try:
             return normalize_type(name)
         except UnknownNameError as exc:
@@ -180,6 +216,10 @@ def _parse_scene(data: dict, f: _Fields, drop: DropFn) -> SceneInfo:
     poses_raw = f.get(scene, "object_poses", list, "scene", "a list of object poses")
     poses = []
     for i, raw in enumerate(poses_raw):
+        pose = _object_pose(raw)
+        if pose is not None:
+            poses.append(pose)
+            continue
         where = f"scene.object_poses[{i}]"
         try:
             name = f.get(raw, "objectName", str, where, "a string 'Type_hash'")

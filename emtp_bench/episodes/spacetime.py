@@ -70,17 +70,18 @@ def plan_agent(
 
     The layers come from the compiled search (:func:`_search_compiled`); the same plan as
     :func:`plan_agent_reference`, which keeps the definition in numpy."""
-    return _plan(world, start, stages, reserved, horizon, _search_compiled)
+    return _plan(world, start, stages, reserved, horizon, _search_compiled, _reconstruct_compiled)
 
 
 def plan_agent_reference(
     world: World, start: int, stages: Sequence[Stage], reserved: Reservations, horizon: int
 ) -> list[Action]:
-    """:func:`plan_agent` with the layers searched by the numpy definition."""
-    return _plan(world, start, stages, reserved, horizon, _search_reference)
+    """:func:`plan_agent` with the layers searched by the numpy definition and walked back
+    in Python (:func:`_reconstruct`)."""
+    return _plan(world, start, stages, reserved, horizon, _search_reference, _reconstruct)
 
 
-def _plan(world, start, stages, reserved, horizon, search) -> list[Action]:
+def _plan(world, start, stages, reserved, horizon, search, reconstruct) -> list[Action]:
     n = world.n_states
     if not stages:
         return []
@@ -91,7 +92,7 @@ def _plan(world, start, stages, reserved, horizon, search) -> list[Action]:
     layers = search(world, start, goal_masks, reserved, horizon)
     if layers is None:
         raise ExpertError(f"no collision-free plan within {horizon} steps")
-    return _reconstruct(world, stages, layers, reserved, goal_masks)
+    return reconstruct(world, stages, layers, reserved, goal_masks)
 
 
 def _search_reference(world, start, goal_masks, reserved, horizon):
@@ -234,6 +235,87 @@ def _reconstruct(world, stages, layers, reserved, goal_masks) -> list[Action]:
         stage, state = stage_prev, state_prev
     actions.reverse()
     return actions
+
+
+def _reconstruct_compiled(world, stages, layers, reserved, goal_masks) -> list[Action]:
+    """:func:`_reconstruct` with the walk back run by the compiled kernel (the same
+    choices); ``layers`` is an array ``[t, stage, state]`` or a list of layers."""
+    layers = np.asarray(layers)
+    masks, _free = reserved.tables(len(layers))
+    stage_of, state_of, codes = _walk_back_kernel(world.grid.succ, layers, masks, goal_masks)
+    if len(codes) and codes[0] == _FAILED:  # pragma: no cover - layers are consistent
+        raise ExpertError("space-time plan could not be reconstructed")
+    actions: list[Action] = []
+    for stage, state, code in zip(
+        stage_of.tolist(), state_of.tolist(), codes.tolist(), strict=True
+    ):
+        if code == _INTERACT:
+            st = stages[stage]
+            actions.append(Action(st.code, instance_at(world, st, state)))
+        else:
+            actions.append(Action(code))
+    return actions
+
+
+_INTERACT = -1  # the walk back's code of a stage's interaction
+_FAILED = -2  # no consistent predecessor
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_back_kernel(succ, layers, masks, goal_masks):  # pragma: no cover - compiled
+    """:func:`_reconstruct`'s walk over ``layers[t, stage, state]``: per step, in time
+    order, the stage and state it starts from and its code (an action code, ``_INTERACT``
+    for the stage's interaction); codes ``[_FAILED]`` if a step has no predecessor."""
+    n_stage, n = goal_masks.shape
+    last = layers.shape[0] - 1
+    state = 0
+    for s in range(n):
+        if layers[last, n_stage, s]:
+            state = s
+            break
+    source = np.full(n, -1, dtype=np.int64)  # ahead_source: the last state moving into s
+    for s in range(n):
+        d = succ[s, 0]
+        if d >= 0:
+            source[d] = s
+    stage_of = np.empty(last, dtype=np.int64)
+    state_of = np.empty(last, dtype=np.int64)
+    codes = np.empty(last, dtype=np.int64)
+    stage = n_stage
+    for t in range(last, 0, -1):
+        h_now = masks[t - 1]
+        h_next = masks[t]
+        stays = not h_next[state >> 2]
+        prev_stage, prev_state, code = -1, -1, _FAILED
+        if stage > 0 and layers[t - 1, stage - 1, state] and goal_masks[stage - 1, state] and stays:
+            prev_stage, prev_state, code = stage - 1, state, _INTERACT
+        elif stage < n_stage:
+            p = source[state]
+            entering_ok = not (h_now[state >> 2] or h_next[state >> 2])
+            if p >= 0 and layers[t - 1, stage, p] and not h_next[p >> 2] and entering_ok:
+                prev_stage, prev_state, code = stage, p, MOVE_AHEAD
+            else:
+                for column in (1, 2):  # succ's RotateLeft, then RotateRight column
+                    rotation = ROTATE_LEFT if column == 1 else ROTATE_RIGHT
+                    q = -1
+                    base = state & ~3
+                    for r in range(base, base + 4):
+                        if succ[r, column] == state:
+                            q = r
+                            break
+                    if q >= 0 and layers[t - 1, stage, q] and stays:
+                        prev_stage, prev_state, code = stage, q, rotation
+                        break
+                if code == _FAILED and layers[t - 1, stage, state] and stays:
+                    prev_stage, prev_state, code = stage, state, WAIT
+        if code == _FAILED:
+            failed = np.full(1, _FAILED, dtype=np.int64)
+            return failed, failed, failed
+        stage_of[t - 1] = prev_stage
+        state_of[t - 1] = prev_state
+        codes[t - 1] = code
+        stage, state = prev_stage, prev_state
+    return stage_of, state_of, codes
 
 
 def _rot_source(table: list[int], state: int) -> int | None:

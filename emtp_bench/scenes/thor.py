@@ -24,8 +24,10 @@ non-openable receptacles; the coverage report lists what is missing rather than 
 
 from __future__ import annotations
 
+import contextlib
+import gc
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -186,6 +188,19 @@ def build_floor_plan(
 Progress = Callable[[str, int, int], None]
 
 
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """The cyclic garbage collector off for the block (it would scan the growing records
+    again and again while the trajectories are read)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def import_floor_plans(
     alfred,
     policy: BadInputPolicy,
@@ -199,8 +214,9 @@ def import_floor_plans(
         raise AlfredError(checkout.layout_dir, None, "FloorPlanN-layout.npy files", "none found")
     by_plan: dict[str, list[Trajectory]] = defaultdict(list)
     splits = checkout.available_splits()
-    for traj in iter_trajectories(checkout, splits, policy):
-        by_plan[traj.scene.floor_plan].append(traj)
+    with _collector_paused():  # the records only grow here; they hold no cycles to free
+        for traj in iter_trajectories(checkout, splits, policy):
+            by_plan[traj.scene.floor_plan].append(traj)
     scenes, coverage = [], []
     for number in numbers:
         layout = read_layout(checkout, number)

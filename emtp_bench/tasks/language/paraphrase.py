@@ -34,7 +34,7 @@ discards are counted by reason.
 from __future__ import annotations
 
 import re
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -568,7 +568,11 @@ class Paraphraser:
         seed: int = 0,
         scene_types: Sequence[Iterable[str] | None] | None = None,
     ) -> list[ParaphraseResult]:
-        """:meth:`paraphrase` for many specs, parsing all candidates in shared batches.
+        """:meth:`paraphrase` for many specs, parsing candidates in shared batches.
+
+        Candidates are drawn a round at a time and realised and parsed in waves, each
+        spec's next ones up to the number of paraphrases it lacks, so none is parsed past
+        the one that completes its spec.
 
         ``scene_types[i]`` are the object types present in spec i's scene (None: no scene
         constraint). Each spec's stream depends only on (seed, spec, its scene types), not
@@ -589,35 +593,43 @@ class Paraphraser:
             pending = [i for i, r in enumerate(results) if len(r) < n]
             if not pending:
                 break
-            batch: list[tuple[int, _Candidate]] = []
+            queues: dict[int, deque[_Candidate]] = {}
             for i in pending:
                 size = 2 * (n - len(results[i])) + 2
-                batch.extend((i, self._draw(specs[i], rngs[i], scenes[i])) for _ in range(size))
-            self._realise([c for _i, c in batch])
-            texts = [c.text or "" for _i, c in batch]
-            parses = self.parser.parse_many(texts)
-            for (i, cand), parsed in zip(batch, parses, strict=True):
-                result = results[i]
-                if len(result) >= n:
-                    continue
-                result.candidates += 1
-                if cand.text is None:
-                    reason: str | None = "unanalysable"
-                elif cand.text in seen[i]:
-                    reason = "duplicate"
-                else:
-                    seen[i].add(cand.text)
-                    reason = roundtrip_reason(result.spec, parsed)
-                if reason is not None:
-                    result.discarded[reason] += 1
-                    if reason != "duplicate":
-                        result.rejected.append((cand.text or cand.base, reason))
-                    continue
-                pattern = cand.pattern + ("+pronoun" if cand.pronoun else "")
-                result.paraphrases.append(
-                    Paraphrase(cand.text, pattern, cand.template.id, cand.substitutions)
-                )
+                queues[i] = deque(self._draw(specs[i], rngs[i], scenes[i]) for _ in range(size))
+            while queues:  # in waves: each spec's next candidates up to the number it lacks
+                wave = [
+                    (i, queue.popleft())
+                    for i, queue in queues.items()
+                    for _ in range(min(n - len(results[i]), len(queue)))
+                ]
+                self._realise([c for _i, c in wave])
+                parses = self.parser.parse_many([c.text or "" for _i, c in wave])
+                for (i, cand), parsed in zip(wave, parses, strict=True):
+                    self._judge(results[i], seen[i], cand, parsed)
+                queues = {i: q for i, q in queues.items() if q and len(results[i]) < n}
         return results
+
+    @staticmethod
+    def _judge(result: ParaphraseResult, seen: set[str], cand: _Candidate, parsed) -> None:
+        """Keep ``cand`` in ``result`` if it is new and faithful, else count its reason."""
+        result.candidates += 1
+        if cand.text is None:
+            reason: str | None = "unanalysable"
+        elif cand.text in seen:
+            reason = "duplicate"
+        else:
+            seen.add(cand.text)
+            reason = roundtrip_reason(result.spec, parsed)
+        if reason is not None:
+            result.discarded[reason] += 1
+            if reason != "duplicate":
+                result.rejected.append((cand.text or cand.base, reason))
+            return
+        pattern = cand.pattern + ("+pronoun" if cand.pronoun else "")
+        result.paraphrases.append(
+            Paraphrase(cand.text, pattern, cand.template.id, cand.substitutions)
+        )
 
     def _draw(
         self, spec: TaskSpec, rng: np.random.Generator, scene: frozenset[str] | None = None

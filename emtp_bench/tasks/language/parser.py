@@ -46,6 +46,7 @@ with the same head are one name ("the tissue box"); "put washed ladle on counter
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Container, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -113,6 +114,7 @@ LEAD_WORDS = frozenset("please first then now just to and so".split())
 PROCESS = ("heat", "cool", "clean")
 PLACE = ("put", "throw")
 THROW_RECEPTACLE = "GarbageCan"
+PARSE_CACHE = 16_384  # parses kept per parser
 
 
 @dataclass(frozen=True)
@@ -199,6 +201,7 @@ class InstructionParser:
         self._ranked_cache: dict[tuple, list[str]] = {}
         self._scene: frozenset[str] | None = None  # the scene of the text being read
         self._demoted: set[int] = set()  # participles of the doc being read that are states
+        self._parses: OrderedDict[tuple, ParsedInstruction] = OrderedDict()
 
     # API ------------------------------------------------------------------------------------
     def parse(self, text: str, scene_types: Iterable[str] | None = None) -> ParsedInstruction:
@@ -222,12 +225,36 @@ class InstructionParser:
         steers it to the imperative, and the better-tagged parse is kept. A sentence with a
         list of object names is read again with the list replaced by a pronoun
         (:mod:`.coordination`).
+
+        A parse depends only on the text and its scene types, so each distinct pair is
+        read once per parser while it is among the ``PARSE_CACHE`` pairs used last.
         """
         texts = list(texts)
         if scene_types is not None and len(scene_types) != len(texts):
             raise ValueError(f"scene_types has {len(scene_types)} entries for {len(texts)} texts")
         given = scene_types if scene_types is not None else [None] * len(texts)
-        scenes = [_scene(types) for types in given]
+        keys = [(text, _scene(types)) for text, types in zip(texts, given, strict=True)]
+        memo = self._parses
+        missing = [key for key in dict.fromkeys(keys) if key not in memo]
+        fresh = dict(zip(missing, self._parse_fresh(missing, batch_size), strict=True))
+        out = []
+        for key in keys:
+            parsed = fresh.get(key)
+            if parsed is None:
+                parsed = memo[key]
+                memo.move_to_end(key)
+            out.append(parsed)
+        memo.update(fresh)
+        while len(memo) > PARSE_CACHE:
+            memo.popitem(last=False)
+        return out
+
+    def _parse_fresh(self, keys: list[tuple], batch_size: int) -> list[ParsedInstruction]:
+        """:meth:`parse_many` of ``(text, scene)`` pairs, without the memo."""
+        if not keys:
+            return []
+        texts = [text for text, _scene_types in keys]
+        scenes = [scene for _text, scene in keys]
         docs = self.docs(texts, batch_size)
         lists = {i: found for i, d in enumerate(docs) if (found := self._list(d)) is not None}
         subs = {i: found.substitute(docs[i]) for i, found in lists.items()}
@@ -272,12 +299,16 @@ class InstructionParser:
 
     def action_verbs(self, doc) -> list[tuple]:
         """``(token, action)`` for every verb of ``doc`` that names an action, in order."""
-        verbs, _states = self._verbs(doc)
-        found = []
-        for verb in verbs:
-            action = self._verb_action(verb)
-            if action is not None:
-                found.append((verb, action))
+        verbs, states = self._verbs(doc)
+        outer, self._demoted = self._demoted, {t.i for t in states}
+        try:
+            found = []
+            for verb in verbs:
+                action = self._verb_action(verb)
+                if action is not None:
+                    found.append((verb, action))
+        finally:
+            self._demoted = outer
         return found
 
     def _verbs(self, doc) -> tuple[list, list]:
