@@ -141,3 +141,20 @@ def test_the_cli_exports_and_bad_input_is_one_line(dataset, tmp_path, capsys):
     assert len(err) == 1 and "episodes.parquet" in err[0]
     with pytest.raises(EmtpError, match="no manifest.json"):
         SampleSet(tmp_path / "none")
+
+
+def test_the_cli_takes_workers_and_writes_the_same_shards(dataset, exported, tmp_path, capsys):
+    out, _ = exported
+    args = ["learn", "export", "--split", str(dataset / "train"), "--shard-size", "40"]
+    with pytest.raises(SystemExit) as done:
+        agents_main([*args, "--out", str(tmp_path / "two"), "--workers", "2", "--quiet"])
+    assert done.value.code == 0
+    one = json.loads((out / MANIFEST).read_text())
+    two = json.loads((tmp_path / "two" / MANIFEST).read_text())
+    assert [s["sha256"] for s in one["shards"]] == [s["sha256"] for s in two["shards"]]
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as failed:
+        agents_main([*args, "--out", str(tmp_path / "none"), "--workers", "0"])
+    assert failed.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--workers must be at least 1" in err[0]

@@ -186,6 +186,21 @@ def test_workers_do_not_change_the_submission(dataset, model_dir, tmp_path):
     assert texts[0] == texts[1]
 
 
+@pytest.mark.parametrize("variant", LEARNED_VARIANTS)
+def test_the_episode_loop_equals_its_plain_form(dataset, model_dir, variant):
+    from emtp_bench.policy import SplitEpisodes, submission_text
+    from reference_agents.learned.agent import LearnedAgent
+    from reference_agents.learned.agent_reference import run_reference
+    from reference_agents.learned.train import load_model
+
+    model, _ = load_model(model_dir)
+    episodes = SplitEpisodes(dataset / "test_unseen")
+    agent = LearnedAgent(model, episodes.split, variant)
+    for episode_id in episodes.episode_ids[:6]:
+        fast = submission_text(agent.run(episode_id))
+        assert fast == submission_text(run_reference(agent, episode_id)), episode_id
+
+
 def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
     dataset, samples, tmp_path, capsys
 ):

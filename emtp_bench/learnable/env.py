@@ -15,7 +15,8 @@ It runs the episode in :class:`~emtp_bench.sim.env.EmtpParallelEnv` (``"low"``) 
   ``observation["teammates"][m] = 1``.
 
 Termination, truncation, rewards, infos, ``state()`` and ``render()`` are the wrapped
-environment's (``env.base``).
+environment's (``env.base``); the wrapped environment builds no observations of its own
+(its ``reset`` and ``step`` give ``None`` for each agent's).
 """
 
 from __future__ import annotations
@@ -73,7 +74,7 @@ class LearnableParallelEnv(ParallelEnv):
                 f"episode {episode.episode_id} has {episode.n_agents} agents; the learnable "
                 f"interface was made for at most max_agents={max_agents}"
             )
-        cls = SubgoalParallelEnv if action_space == "subgoal" else EmtpParallelEnv
+        cls = _SubgoalBase if action_space == "subgoal" else _LowBase
         self.base: EmtpParallelEnv = cls(
             episode, communication=False, world=world, render_mode=render_mode
         )
@@ -218,6 +219,21 @@ class LearnableParallelEnv(ParallelEnv):
     def low_level_actions(self) -> list[list[str | None]]:
         """Sub-goal level only: the joint low-level actions executed so far."""
         return getattr(self.base, "low_level_actions", [])
+
+
+class _Unobserved:
+    """A wrapped environment without observations: the learnable one builds its own."""
+
+    def _observe(self, agent: int) -> None:
+        return None
+
+
+class _LowBase(_Unobserved, EmtpParallelEnv):
+    pass
+
+
+class _SubgoalBase(_Unobserved, SubgoalParallelEnv):
+    pass
 
 
 _TYPES_BY_CHANNEL: tuple[str, ...] = tuple(sorted(TYPE_IDS, key=TYPE_IDS.__getitem__))

@@ -29,7 +29,7 @@ import numpy as np
 from gymnasium import spaces
 
 from emtp_bench.errors import EmtpError
-from emtp_bench.nav.grid import HEADING_STEPS
+from emtp_bench.nav.grid import HEADING_STEPS, NotNavigableError
 from emtp_bench.nav.paths import UNREACHABLE, field_cache
 from emtp_bench.sim.actions import PICKUP, STOP, WAIT, Action
 from emtp_bench.sim.env import EmtpParallelEnv
@@ -44,6 +44,9 @@ SUBGOAL_SLACK = 8
 class SubgoalParallelEnv(EmtpParallelEnv):
     """The environment with sub-goal actions (see the module docstring)."""
 
+    #: the distance fields of the move targets seen so far, by target state (None: none kept)
+    _target_fields: dict[int, np.ndarray] | None = None
+
     def __init__(self, episode, communication: bool = True, world=None, render_mode=None):
         super().__init__(episode, communication=communication, world=world, render_mode=render_mode)
         self.n_actions = FIRST_INTERACTION + 5 * self.n_objects
@@ -52,6 +55,7 @@ class SubgoalParallelEnv(EmtpParallelEnv):
         low["action_mask"] = spaces.MultiBinary(self.n_actions)
         self._obs_space = spaces.Dict(low)
         self._fields = field_cache(self.world.grid)
+        self._target_fields = {}
         self.low_level_actions: list[list[str | None]] = []
         #: called with the world state after every low-level joint step (or None)
         self.low_step_hook = None
@@ -74,10 +78,11 @@ class SubgoalParallelEnv(EmtpParallelEnv):
         fi, fj = HEADING_STEPS[h]
         ri, rj = HEADING_STEPS[(h + 1) % 4]
         ti, tj = i + dy * fi + dx * ri, j + dy * fj + dx * rj
-        cell = self.world.grid.cell_indices(np.array([[ti, tj]]))[0]
-        if cell < 0:
+        try:
+            cell = self.world.grid.cell_index(ti, tj)
+        except NotNavigableError:
             return None
-        return int(cell) * 4 + (h + rotation) % 4
+        return cell * 4 + (h + rotation) % 4
 
     def _mask(self, agent: int) -> np.ndarray:
         low = super()._mask(agent)
@@ -103,7 +108,12 @@ class SubgoalParallelEnv(EmtpParallelEnv):
         target = self._target_state(agent, index)
         if target is None:
             return {"kind": "failed"}
-        field = self._fields.field([target])
+        memo = self._target_fields
+        field = None if memo is None else memo.get(target)
+        if field is None:
+            field = self._fields.field([target])
+            if memo is not None:
+                memo[target] = field
         start = self.world_state.agents[agent].pose
         if field[start] >= UNREACHABLE:
             return {"kind": "failed"}

@@ -178,27 +178,6 @@ class LearnedAgent:
         kb_dir = split.path.parent / "kb"
         self.kb = KnowledgeBase.load(kb_dir) if kb_dir.is_dir() else KnowledgeBase.bundled()
 
-    @torch.no_grad()
-    def _features(self, observations, names):
-        maps = np.stack([observations[n]["map"] for n in names]).astype(np.float32)
-        return self.model.encode(torch.from_numpy(maps))
-
-    # decomposition ---------------------------------------------------------------------------
-    def _receptacles(self, sm, instruction, candidates: list[list[int]]) -> list[int]:
-        if self.variant.decomposition == "ftd":
-            return [c[0] if c else 0 for c in candidates]
-        present = torch.ones(1, sm.shape[0], dtype=torch.bool)
-        logits = self.model.receptacles(
-            sm.unsqueeze(0), torch.as_tensor(instruction).unsqueeze(0), present
-        )[0]
-        logits[:, 0] = -1e9  # a receptacle is a type
-        for slot, types in enumerate(candidates):
-            if types:
-                allowed = torch.zeros(N_TYPES + 1, dtype=torch.bool)
-                allowed[types] = True
-                logits[slot] = logits[slot].masked_fill(~allowed, -1e9)
-        return logits.argmax(-1).tolist()
-
     # allocation ------------------------------------------------------------------------------
     @staticmethod
     def _target(chain: Chain, subtasks: list[Subtask]) -> int:
@@ -248,8 +227,20 @@ class LearnedAgent:
             state.current[a] = queues[row][0] if queues[row] else None
 
     # an episode ------------------------------------------------------------------------------
-    @torch.no_grad()
+    def _blocked(self, candidates: list[list[int]]) -> torch.Tensor:
+        """bool (MAX_OBJECTS, N_TYPES + 1): receptacle logits DTD never picks (type id 0, and
+        the types outside a slot's knowledge-base candidates when it has some)."""
+        blocked = torch.zeros(MAX_OBJECTS, N_TYPES + 1, dtype=torch.bool)
+        for slot, types in enumerate(candidates):
+            if types:
+                blocked[slot] = True
+                blocked[slot, types] = False
+        blocked[:, 0] = True
+        return blocked
+
+    @torch.inference_mode()
     def run(self, episode_id: str) -> dict:
+        """One episode's submission line (a dict of ``episode_id`` and ``actions``)."""
         env = make_learnable_env(
             self.split, episode_id, communication=False, action_space="subgoal"
         )
@@ -257,6 +248,8 @@ class LearnedAgent:
         names = list(env.possible_agents)
         n = len(names)
         model = self.model
+        variant = self.variant
+        dtd, dta = variant.decomposition == "dtd", variant.allocation == "dta"
         instruction = observations[names[0]]["instruction"]
         task_type = TASK_TYPES[int(instruction[0]) - 1]
         candidates = kb_candidates(self.kb, env.world, instruction)
@@ -267,33 +260,48 @@ class LearnedAgent:
             receptacles=[],
             current=[None] * n,
         )
-        team = [0] if self.variant.single else list(range(n))
+        team = set([0] if variant.single else range(n))
         rng = make_rng(episode_seed(episode_id), "learned")
         prev = [NO_SUBGOAL] * n
         recent: list[list[int]] = [[] for _ in range(n)]  # poses before the last steps
+        instruction_t = torch.as_tensor(instruction).unsqueeze(0)
+        blocked = self._blocked(candidates)
+        present: dict[int, torch.Tensor] = {}
         first = True
         while env.agents:
-            live = [a for a, name in enumerate(names) if name in env.agents]
+            active = set(env.agents)
             actions: dict[str, int] = {}
-            for a in live:
-                if a not in team:
-                    actions[names[a]] = 0  # Stop: single-agent runs
-            live = [a for a in live if a in team]
+            live = []
+            for a, name in enumerate(names):
+                if name in active:
+                    if a in team:
+                        live.append(a)
+                    else:
+                        actions[name] = 0  # Stop: single-agent runs
             if not live:
                 env.step(actions)
                 continue
-            sm, spatial = self._features(observations, [names[a] for a in live])
-            if first or self.variant.decomposition == "dtd":
-                state.receptacles = self._receptacles(sm, instruction, candidates)
-            receptacles = state.receptacles
-            plans = decompose(instruction, receptacles)
-            plans = [plans[k] for k in range(len(state.chains))]
-            needed = sorted({t for plan in plans for _, o, r in plan for t in (o, r) if t})
-            distances = np.full((len(live), N_TYPES), INF)
-            if needed and (first or self.variant.allocation == "dta"):
-                channels = torch.tensor([t - 1 for t in needed])
-                near = model.distances(sm, spatial, channels).numpy() * DISTANCE_SCALE
-                distances[:, channels.numpy()] = near
+            k = len(live)
+            if k not in present:
+                present[k] = torch.ones(1, k, dtype=torch.bool)
+            obs_live = [observations[names[a]] for a in live]
+            maps = np.stack([obs["map"] for obs in obs_live]).astype(np.float32)
+            sm, spatial = model.encode(torch.from_numpy(maps))
+            if first or dtd:
+                if dtd:
+                    logits = model.receptacles(sm.unsqueeze(0), instruction_t, present[k])[0]
+                    state.receptacles = logits.masked_fill(blocked, -1e9).argmax(-1).tolist()
+                else:
+                    state.receptacles = [c[0] if c else 0 for c in candidates]
+            plans = decompose(instruction, state.receptacles)
+            plans = plans[: len(state.chains)]
+            distances = np.full((k, N_TYPES), INF)
+            if first or dta:
+                needed = sorted({t for plan in plans for _, o, r in plan for t in (o, r) if t})
+                if needed:
+                    channels = np.array(needed) - 1
+                    near = model.distances(sm, spatial, torch.from_numpy(channels)).numpy()
+                    distances[:, channels] = near * DISTANCE_SCALE
             holding = [None] * n
             for c, chain in enumerate(state.chains):
                 if chain.holder is not None and not chain.done:
@@ -306,38 +314,49 @@ class LearnedAgent:
                 else (0, 0, 0)
                 for a in live
             ]
-            dx, dy, rot, _ = model.subgoals(
-                sm.unsqueeze(0),
-                spatial.unsqueeze(0),
-                torch.tensor([subtasks]),
-                torch.tensor([[prev[a] for a in live]]),
-                torch.tensor([[int(observations[names[a]]["held"]) for a in live]]),
-                torch.tensor([[int(observations[names[a]]["last_result"]) for a in live]]),
-                torch.ones(1, len(live), dtype=torch.bool),
-                communicate=self.variant.communication,
-            )
-            scores = (
-                torch.log_softmax(dx, -1)[:, :, None, None]
-                + torch.log_softmax(dy, -1)[:, None, :, None]
-                + torch.log_softmax(rot, -1)[:, None, None, :]
-            )  # (agents, 9, 9, 4)
-            scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
+            # each agent's move: Stop without a chain, else its interaction when the mask
+            # says it succeeds now, else a sub-goal move (None until the scores are known)
+            moves: list[int | None] = []
+            for row, a in enumerate(live):
+                act = interaction_index(subtasks[row])
+                if state.current[a] is None:
+                    moves.append(0)
+                elif act is not None and obs_live[row]["action_mask"][act]:
+                    moves.append(act)
+                else:
+                    moves.append(None)
+            scores = None
+            if None in moves:
+                dx, dy, rot, _ = model.subgoals(
+                    sm.unsqueeze(0),
+                    spatial.unsqueeze(0),
+                    torch.tensor([subtasks]),
+                    torch.tensor([[prev[a] for a in live]]),
+                    torch.tensor([[int(obs["held"]) for obs in obs_live]]),
+                    torch.tensor([[int(obs["last_result"]) for obs in obs_live]]),
+                    present[k],
+                    communicate=variant.communication,
+                )
+                scores = (
+                    torch.log_softmax(dx, -1)[:, :, None, None]
+                    + torch.log_softmax(dy, -1)[:, None, :, None]
+                    + torch.log_softmax(rot, -1)[:, None, None, :]
+                )  # (agents, 9, 9, 4)
+                scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
+            agents = env.world_state.agents
             acting: dict[str, tuple[int, Subtask]] = {}
             for row, a in enumerate(live):
                 name = names[a]
-                obs = observations[name]
-                pose = env.world_state.agents[a].pose
-                act = interaction_index(subtasks[row])
-                if state.current[a] is None:
-                    move = 0
-                elif act is not None and obs["action_mask"][act]:
-                    move = act
-                    acting[name] = (a, subtasks[row])
-                    recent[a] = []  # an interaction is progress, not a loop
-                else:
+                move = moves[row]
+                if move is None:
+                    obs = obs_live[row]
+                    pose = agents[a].pose
                     stuck = pose in recent[a]
                     move = self._move(scores[row], obs["map"], obs, stuck, rng)
                     recent[a] = (recent[a] + [pose])[-RECENT:]
+                elif move:
+                    acting[name] = (a, subtasks[row])
+                    recent[a] = []  # an interaction is progress, not a loop
                 actions[name] = move
                 prev[a] = move
             observations, _, _, _, infos = env.step(actions)

@@ -1,7 +1,8 @@
 """``emtp-agents learn``: export training samples (and, with the ``learn`` extra, train).
 
-* ``learn export --split DIR --out DIR [--shard-size N] [--limit K] [--quiet]``: sub-goal
-  samples of every expert demonstration of a split (:mod:`reference_agents.learned.export`);
+* ``learn export --split DIR --out DIR [--shard-size N] [--limit K] [--workers W]
+  [--quiet]``: sub-goal samples of every expert demonstration of a split
+  (:mod:`reference_agents.learned.export`; the shards do not depend on ``W``);
 * ``learn train --data DIR --out MODEL_DIR [--valid DIR] [--epochs N] [--seed S]``: the
   learned planner on the Easy samples (:mod:`reference_agents.learned.train`; needs the
   ``learn`` extra, PyTorch).
@@ -33,16 +34,32 @@ def learn() -> None:
 @click.option("--out", required=True, help="directory for the shards and manifest.json")
 @click.option("--shard-size", default=2048, show_default=True, type=int, help="samples a shard")
 @click.option("--limit", default=None, type=int, help="only the first K episodes")
+@click.option(
+    "--workers",
+    default=1,
+    show_default=True,
+    type=int,
+    help="worker processes (the shards do not depend on it)",
+)
 @click.option("--quiet", is_flag=True, help="no progress bar")
-def export_command(split_dir: str, out: str, shard_size: int, limit: int | None, quiet: bool):
+def export_command(
+    split_dir: str, out: str, shard_size: int, limit: int | None, workers: int, quiet: bool
+):
     """Replay every expert demonstration of a split into sub-goal training samples.
 
-    Example: emtp-agents learn export --split out/default/train --out samples/train
+    Example: emtp-agents learn export --split out/default/train --out samples/train --workers 2
     """
     from reference_agents.learned.export import export_split
 
     try:
-        s = export_split(split_dir, out, shard_size=shard_size, limit=limit, progress=not quiet)
+        s = export_split(
+            split_dir,
+            out,
+            shard_size=shard_size,
+            limit=limit,
+            progress=not quiet,
+            workers=workers,
+        )
     except EmtpError as exc:
         _fail(exc)
     click.echo(

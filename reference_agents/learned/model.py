@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -79,11 +80,24 @@ class SceneEncoder(nn.Module):
         return torch.relu(self.feature(grid.flatten(1))), spatial
 
 
+def region_bits(maps: np.ndarray) -> np.ndarray:
+    """(B, N_TYPES * 9) float32 from uint8 maps (B, C, 33, 33): :func:`region_targets`
+    computed on the unpacked bits (the window's side is a multiple of ``REGIONS``)."""
+    b, _, height, width = maps.shape
+    types = maps[:, :N_TYPES].reshape(
+        b, N_TYPES, REGIONS, height // REGIONS, REGIONS, width // REGIONS
+    )
+    return types.max(axis=(3, 5)).reshape(b, -1).astype(np.float32)
+
+
 def region_targets(maps: torch.Tensor) -> torch.Tensor:
     """(B, N_TYPES * 9) float: type c is somewhere in sub-region r of the window."""
     types = maps[:, :N_TYPES]
-    pooled = nn.functional.adaptive_max_pool2d(types, REGIONS)
-    return pooled.flatten(1)
+    b, c, height, width = types.shape
+    if height % REGIONS or width % REGIONS:
+        return nn.functional.adaptive_max_pool2d(types, REGIONS).flatten(1)
+    blocks = types.reshape(b, c, REGIONS, height // REGIONS, REGIONS, width // REGIONS)
+    return blocks.amax(dim=(3, 5)).flatten(1)  # the same as adaptive max pooling
 
 
 class Planner(nn.Module):

@@ -29,7 +29,7 @@ from torch import nn
 from emtp_bench import EmtpError
 from emtp_bench.io.atomic import atomic_write_bytes, atomic_write_text
 from reference_agents.learned.data import SampleSet
-from reference_agents.learned.model import DISTANCE_SCALE, ModelConfig, Planner, region_targets
+from reference_agents.learned.model import DISTANCE_SCALE, ModelConfig, Planner, region_bits
 from reference_agents.learned.samples import SETTINGS, unpack_map
 
 WEIGHTS = {
@@ -86,15 +86,18 @@ class Groups:
         safe = np.where(present, rows, 0)
         a = self.arrays
         flat = safe.ravel()
-        maps = unpack_map(a["map_bits"][flat]).astype(np.float32)
-        maps[~present.ravel()] = 0.0
+        index = np.flatnonzero(present.ravel())
+        bits = unpack_map(a["map_bits"][flat[index]])
+        maps = bits.astype(np.float32)
         shape = rows.shape
 
         def take(name, dtype=torch.long):
             return torch.as_tensor(a[name][flat].reshape(*shape, *a[name].shape[1:])).to(dtype)
 
         return {
-            "maps": torch.from_numpy(maps),
+            "maps": torch.from_numpy(maps),  # (P, ...): the present agents' maps only
+            "index": torch.from_numpy(index),  # their rows in the flattened (G * A)
+            "regions": torch.from_numpy(region_bits(bits)),  # the query's targets, (P, T * 9)
             "present": torch.from_numpy(present),
             "instruction": take("instruction")[:, 0],
             "object_receptacles": take("object_receptacles")[:, 0],
@@ -113,9 +116,13 @@ class Groups:
 
 def forward(model: Planner, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     g, a = batch["present"].shape
-    sm, spatial = model.encode(batch["maps"])
-    h = sm.shape[-1]
-    out = {"sm": sm, "query": model.encoder.query(sm)}
+    sm_present, spatial_present = model.encode(batch["maps"])
+    h = sm_present.shape[-1]
+    index = batch["index"]
+    sm = sm_present.new_zeros(g * a, h).index_copy(0, index, sm_present)
+    spatial = spatial_present.new_zeros(g * a, *spatial_present.shape[1:])
+    spatial = spatial.index_copy(0, index, spatial_present)
+    out = {"sm": sm, "query": model.encoder.query(sm_present)}
     sm_g = sm.reshape(g, a, h)
     out["receptacles"] = model.receptacles(sm_g, batch["instruction"], batch["present"])
     # distances only where a target is known (the loss's pairs): (sample, type channel)
@@ -147,9 +154,7 @@ def losses(model: Planner, batch: dict[str, torch.Tensor], pretrain: bool = Fals
     out = forward(model, batch)
     present = batch["present"]
     flat_present = present.reshape(-1)
-    query = nn.functional.binary_cross_entropy_with_logits(
-        out["query"][flat_present], region_targets(batch["maps"])[flat_present]
-    )
+    query = nn.functional.binary_cross_entropy_with_logits(out["query"], batch["regions"])
     if pretrain:
         return {"query": query, "total": query}
     w = WEIGHTS

@@ -1,0 +1,154 @@
+"""The learned agents' episode loop in its plain form: :func:`run_reference` calls every
+model part every step and gives the same submission as
+:meth:`~reference_agents.learned.agent.LearnedAgent.run` (the tests compare them)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from emtp_bench.learnable import make_learnable_env
+from emtp_bench.learnable.spaces import N_TYPES
+from emtp_bench.learnable.vocab import MAX_OBJECTS
+from emtp_bench.policy import episode_seed
+from emtp_bench.records.task import TASK_TYPES
+from emtp_bench.rng import make_rng
+from reference_agents.learned.agent import (
+    INF,
+    PUT,
+    RECENT,
+    STAY,
+    Chain,
+    Episode,
+    LearnedAgent,
+    Subtask,
+    decompose,
+    interaction_index,
+    kb_candidates,
+)
+from reference_agents.learned.model import DISTANCE_SCALE
+from reference_agents.learned.samples import NO_SUBGOAL
+
+
+@torch.no_grad()
+def _features(agent: LearnedAgent, observations, names):
+    maps = np.stack([observations[n]["map"] for n in names]).astype(np.float32)
+    return agent.model.encode(torch.from_numpy(maps))
+
+
+# decomposition ---------------------------------------------------------------------------
+def _receptacles(agent: LearnedAgent, sm, instruction, candidates: list[list[int]]) -> list[int]:
+    if agent.variant.decomposition == "ftd":
+        return [c[0] if c else 0 for c in candidates]
+    present = torch.ones(1, sm.shape[0], dtype=torch.bool)
+    logits = agent.model.receptacles(
+        sm.unsqueeze(0), torch.as_tensor(instruction).unsqueeze(0), present
+    )[0]
+    logits[:, 0] = -1e9  # a receptacle is a type
+    for slot, types in enumerate(candidates):
+        if types:
+            allowed = torch.zeros(N_TYPES + 1, dtype=torch.bool)
+            allowed[types] = True
+            logits[slot] = logits[slot].masked_fill(~allowed, -1e9)
+    return logits.argmax(-1).tolist()
+
+
+@torch.no_grad()
+def run_reference(agent: LearnedAgent, episode_id: str) -> dict:
+    """:meth:`LearnedAgent.run` as one plain loop (every model call every step)."""
+    env = make_learnable_env(agent.split, episode_id, communication=False, action_space="subgoal")
+    observations, _ = env.reset()
+    names = list(env.possible_agents)
+    n = len(names)
+    model = agent.model
+    instruction = observations[names[0]]["instruction"]
+    task_type = TASK_TYPES[int(instruction[0]) - 1]
+    candidates = kb_candidates(agent.kb, env.world, instruction)
+    slots = [s for s in range(MAX_OBJECTS) if int(instruction[2 + s])]
+    length = 3 if task_type == "III" and int(instruction[-1]) else 2
+    state = Episode(
+        chains=[Chain(s, int(instruction[2 + s]), length=length) for s in slots],
+        receptacles=[],
+        current=[None] * n,
+    )
+    team = [0] if agent.variant.single else list(range(n))
+    rng = make_rng(episode_seed(episode_id), "learned")
+    prev = [NO_SUBGOAL] * n
+    recent: list[list[int]] = [[] for _ in range(n)]  # poses before the last steps
+    first = True
+    while env.agents:
+        live = [a for a, name in enumerate(names) if name in env.agents]
+        actions: dict[str, int] = {}
+        for a in live:
+            if a not in team:
+                actions[names[a]] = 0  # Stop: single-agent runs
+        live = [a for a in live if a in team]
+        if not live:
+            env.step(actions)
+            continue
+        sm, spatial = _features(agent, observations, [names[a] for a in live])
+        if first or agent.variant.decomposition == "dtd":
+            state.receptacles = _receptacles(agent, sm, instruction, candidates)
+        receptacles = state.receptacles
+        plans = decompose(instruction, receptacles)
+        plans = [plans[k] for k in range(len(state.chains))]
+        needed = sorted({t for plan in plans for _, o, r in plan for t in (o, r) if t})
+        distances = np.full((len(live), N_TYPES), INF)
+        if needed and (first or agent.variant.allocation == "dta"):
+            channels = torch.tensor([t - 1 for t in needed])
+            near = model.distances(sm, spatial, channels).numpy() * DISTANCE_SCALE
+            distances[:, channels.numpy()] = near
+        holding = [None] * n
+        for c, chain in enumerate(state.chains):
+            if chain.holder is not None and not chain.done:
+                holding[chain.holder] = c
+        agent._assign(state, plans, distances, live, holding, first)
+        first = False
+        subtasks = [
+            plans[state.current[a]][state.chains[state.current[a]].stage]
+            if state.current[a] is not None
+            else (0, 0, 0)
+            for a in live
+        ]
+        dx, dy, rot, _ = model.subgoals(
+            sm.unsqueeze(0),
+            spatial.unsqueeze(0),
+            torch.tensor([subtasks]),
+            torch.tensor([[prev[a] for a in live]]),
+            torch.tensor([[int(observations[names[a]]["held"]) for a in live]]),
+            torch.tensor([[int(observations[names[a]]["last_result"]) for a in live]]),
+            torch.ones(1, len(live), dtype=torch.bool),
+            communicate=agent.variant.communication,
+        )
+        scores = (
+            torch.log_softmax(dx, -1)[:, :, None, None]
+            + torch.log_softmax(dy, -1)[:, None, :, None]
+            + torch.log_softmax(rot, -1)[:, None, None, :]
+        )  # (agents, 9, 9, 4)
+        scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
+        acting: dict[str, tuple[int, Subtask]] = {}
+        for row, a in enumerate(live):
+            name = names[a]
+            obs = observations[name]
+            pose = env.world_state.agents[a].pose
+            act = interaction_index(subtasks[row])
+            if state.current[a] is None:
+                move = 0
+            elif act is not None and obs["action_mask"][act]:
+                move = act
+                acting[name] = (a, subtasks[row])
+                recent[a] = []  # an interaction is progress, not a loop
+            else:
+                stuck = pose in recent[a]
+                move = agent._move(scores[row], obs["map"], obs, stuck, rng)
+                recent[a] = (recent[a] + [pose])[-RECENT:]
+            actions[name] = move
+            prev[a] = move
+        observations, _, _, _, infos = env.step(actions)
+        for name, (a, subtask) in acting.items():
+            if infos[name]["result"] == "ok":
+                chain = state.chains[state.current[a]]
+                chain.stage += 1
+                released = chain.done or subtask[0] == PUT
+                chain.holder = None if released else a
+    return {"episode_id": episode_id, "actions": env.low_level_actions}
