@@ -312,12 +312,20 @@ def _spooled(runs: Path) -> bool:
     return False
 
 
-def test_ctrl_c_during_a_suite_aborts_cleanly(places, tmp_path):
-    """SIGINT to the whole process group, as a terminal's Ctrl-C sends it."""
-    if shutil.which("ps") is None:
-        pytest.fail("this test needs ps(1) to list the process group")
+def _as_from_a_terminal() -> None:
+    """In the child, before exec: SIGINT handled by default and not blocked, as for a
+    command typed at a terminal. A shell without job control starts background commands
+    with SIGINT ignored (``cmd &``, nohup), the suite then rightly ignores Ctrl-C too, and
+    this test would see it run to the end whatever the code does."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def _interrupted_suite(places, runs: Path) -> tuple[int, str, int]:
+    """Start a suite writing into ``runs``, press Ctrl-C (SIGINT to its process group) once
+    a line is spooled, and return (exit code, stderr, process group id)."""
     command = [sys.executable, "-m", "reference_agents", "suite", "--split", places["split"]]
-    command += ["--runs", str(tmp_path / "runs"), "--workers", "2", "--quiet"]
+    command += ["--runs", str(runs), "--workers", "2", "--quiet"]
     env = dict(os.environ, PYTHONPATH=str(REPO))
     process = subprocess.Popen(
         command,
@@ -325,9 +333,9 @@ def test_ctrl_c_during_a_suite_aborts_cleanly(places, tmp_path):
         stderr=subprocess.PIPE,
         start_new_session=True,
         env=env,
+        preexec_fn=_as_from_a_terminal,
     )
     # Ctrl-C once the first rolled-out lines are spooled: the workers are up and busy
-    runs = tmp_path / "runs"
     deadline = time.monotonic() + 120  # a guard against a hang, not a measurement
     while not _spooled(runs) and process.poll() is None:
         assert time.monotonic() < deadline, "no rolled-out line was ever spooled"
@@ -336,14 +344,29 @@ def test_ctrl_c_during_a_suite_aborts_cleanly(places, tmp_path):
     assert len(_living(process.pid)) >= 3  # the suite and its 2 workers
     os.killpg(process.pid, signal.SIGINT)
     try:
-        stdout, stderr = process.communicate(timeout=20)
+        _, stderr = process.communicate(timeout=20)
     except subprocess.TimeoutExpired:  # a Ctrl-C taken inside a pyarrow read can vanish:
         os.killpg(process.pid, signal.SIGINT)  # press it again, as a user would
-        stdout, stderr = process.communicate(timeout=120)
-    text = stderr.decode()
-    assert process.returncode == 130, text
+        _, stderr = process.communicate(timeout=120)
+    return process.returncode, stderr.decode(), process.pid
+
+
+def test_ctrl_c_during_a_suite_aborts_cleanly(places, tmp_path):
+    """SIGINT to the whole process group, as a terminal's Ctrl-C sends it. On a loaded
+    machine the suite can finish its last jobs before the signal is taken (exit 0, every
+    submission written); such an attempt proves nothing and is repeated, up to three."""
+    if shutil.which("ps") is None:
+        pytest.fail("this test needs ps(1) to list the process group")
+    for attempt in range(3):
+        runs = tmp_path / f"runs{attempt}"
+        code, text, pgid = _interrupted_suite(places, runs)
+        finished = code == 0 and not text.strip() and any(runs.glob("*.jsonl"))
+        if not finished:
+            break
+    assert code == 130, text
     assert "Traceback" not in text, text
     assert [line for line in text.splitlines() if line.strip()] == ["Aborted!"], text
-    while _living(process.pid):
-        assert time.monotonic() < deadline, f"left behind: {_living(process.pid)}"
+    deadline = time.monotonic() + 120
+    while _living(pgid):
+        assert time.monotonic() < deadline, f"left behind: {_living(pgid)}"
         time.sleep(0.2)
