@@ -51,6 +51,7 @@ from collections.abc import Container, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 
 from emtp_bench.kb.store import KnowledgeBase
+from emtp_bench.lru import lookup_batch
 from emtp_bench.scenes.fixtures import fixture_types
 from emtp_bench.tasks.language.coordination import ListItem, ObjectList, find_object_list
 from emtp_bench.tasks.language.lexicon import LanguageLexicon, language_lexicon
@@ -234,20 +235,9 @@ class InstructionParser:
             raise ValueError(f"scene_types has {len(scene_types)} entries for {len(texts)} texts")
         given = scene_types if scene_types is not None else [None] * len(texts)
         keys = [(text, _scene(types)) for text, types in zip(texts, given, strict=True)]
-        memo = self._parses
-        missing = [key for key in dict.fromkeys(keys) if key not in memo]
-        fresh = dict(zip(missing, self._parse_fresh(missing, batch_size), strict=True))
-        out = []
-        for key in keys:
-            parsed = fresh.get(key)
-            if parsed is None:
-                parsed = memo[key]
-                memo.move_to_end(key)
-            out.append(parsed)
-        memo.update(fresh)
-        while len(memo) > PARSE_CACHE:
-            memo.popitem(last=False)
-        return out
+        return lookup_batch(
+            self._parses, keys, lambda missing: self._parse_fresh(missing, batch_size), PARSE_CACHE
+        )[0]
 
     def _parse_fresh(self, keys: list[tuple], batch_size: int) -> list[ParsedInstruction]:
         """:meth:`parse_many` of ``(text, scene)`` pairs, without the memo."""
