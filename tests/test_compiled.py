@@ -134,10 +134,9 @@ def search_cases(draw):
     return cells, tracks, goals, start, horizon
 
 
-@settings(max_examples=200, deadline=None)
-@given(search_cases())
-def test_compiled_space_time_search_equals_the_reference(case):
-    cells, tracks, goals, start, horizon = case
+def _search_setup(case) -> tuple[World, Reservations, np.ndarray]:
+    """The world, the reservations masked to the horizon and the goal masks of a case."""
+    cells, tracks, goals, _start, horizon = case
     world = World(make_scene("search", cells), RULES)
     reserved = Reservations(world.grid.n_cells)
     for track in tracks:
@@ -146,6 +145,14 @@ def test_compiled_space_time_search_equals_the_reference(case):
     for k, states in enumerate(goals):
         goal_masks[k, states] = True
     reserved.mask(horizon + 1)
+    return world, reserved, goal_masks
+
+
+@settings(max_examples=200, deadline=None)
+@given(search_cases())
+def test_compiled_space_time_search_equals_the_reference(case):
+    _cells, _tracks, goals, start, horizon = case
+    world, reserved, goal_masks = _search_setup(case)
     reference = _search_reference(world, start, goal_masks, reserved, horizon)
     compiled = _search_compiled(world, start, goal_masks, reserved, horizon)
     assert (reference is None) == (compiled is None)
@@ -157,17 +164,10 @@ def test_compiled_space_time_search_equals_the_reference(case):
 @given(search_cases())
 def test_compiled_walk_back_equals_the_reference(case):
     """The compiled reconstruction picks the same actions from the same layers."""
-    cells, tracks, goals, start, horizon = case
-    world = World(make_scene("search", cells), RULES)
+    _cells, _tracks, goals, start, horizon = case
+    world, reserved, goal_masks = _search_setup(case)
     world.poses = tuple(frozenset(states) for states in goals)
     stages = [Stage(PICKUP, ("Thing",), np.unique(s), (k,)) for k, s in enumerate(goals)]
-    reserved = Reservations(world.grid.n_cells)
-    for track in tracks:
-        reserved.add(track)
-    goal_masks = np.zeros((len(goals), world.n_states), dtype=bool)
-    for k, states in enumerate(goals):
-        goal_masks[k, states] = True
-    reserved.mask(horizon + 1)
     layers = _search_reference(world, start, goal_masks, reserved, horizon)
     if layers is None:
         return
