@@ -48,7 +48,7 @@ import torch
 from scipy.optimize import linear_sum_assignment
 
 from emtp_bench.kb.store import KnowledgeBase
-from emtp_bench.learnable import make_learnable_env
+from emtp_bench.learnable import LearnableParallelEnv, make_learnable_env
 from emtp_bench.learnable.semantic_map import RADIUS, WALL
 from emtp_bench.learnable.spaces import N_TYPES
 from emtp_bench.learnable.vocab import INSTRUCTION_ACTIONS, MAX_OBJECTS, TYPE_IDS, TYPES
@@ -166,6 +166,24 @@ class Episode:
     current: list[int | None] = field(default_factory=list)
 
 
+@dataclass
+class EpisodeStart:
+    """What an episode's loop starts from: the env after ``reset()``, the instruction's
+    knowledge-base candidates, the team's state, the episode's rng, and per agent the last
+    sub-goal and the poses before its last steps (``recent``)."""
+
+    env: LearnableParallelEnv
+    observations: dict
+    names: list[str]
+    instruction: np.ndarray
+    candidates: list[list[int]]
+    state: Episode
+    team: set[int]
+    rng: np.random.Generator
+    prev: list[int]
+    recent: list[list[int]]
+
+
 class LearnedAgent:
     """Runs episodes of a split with a trained :class:`Planner` as one :class:`Variant`."""
 
@@ -238,32 +256,46 @@ class LearnedAgent:
         blocked[:, 0] = True
         return blocked
 
-    @torch.inference_mode()
-    def run(self, episode_id: str) -> dict:
-        """One episode's submission line (a dict of ``episode_id`` and ``actions``)."""
+    def start(self, episode_id: str) -> EpisodeStart:
+        """A fresh sub-goal env on ``episode_id``, reset, and the team's initial state."""
         env = make_learnable_env(
             self.split, episode_id, communication=False, action_space="subgoal"
         )
         observations, _ = env.reset()
         names = list(env.possible_agents)
         n = len(names)
+        instruction = observations[names[0]]["instruction"]
+        task_type = TASK_TYPES[int(instruction[0]) - 1]
+        slots = [s for s in range(MAX_OBJECTS) if int(instruction[2 + s])]
+        length = 3 if task_type == "III" and int(instruction[-1]) else 2
+        return EpisodeStart(
+            env=env,
+            observations=observations,
+            names=names,
+            instruction=instruction,
+            candidates=kb_candidates(self.kb, env.world, instruction),
+            state=Episode(
+                chains=[Chain(s, int(instruction[2 + s]), length=length) for s in slots],
+                receptacles=[],
+                current=[None] * n,
+            ),
+            team=set([0] if self.variant.single else range(n)),
+            rng=make_rng(episode_seed(episode_id), "learned"),
+            prev=[NO_SUBGOAL] * n,
+            recent=[[] for _ in range(n)],
+        )
+
+    @torch.inference_mode()
+    def run(self, episode_id: str) -> dict:
+        """One episode's submission line (a dict of ``episode_id`` and ``actions``)."""
+        start = self.start(episode_id)
+        env, observations, names = start.env, start.observations, start.names
+        instruction, candidates, state = start.instruction, start.candidates, start.state
+        team, rng, prev, recent = start.team, start.rng, start.prev, start.recent
         model = self.model
         variant = self.variant
         dtd, dta = variant.decomposition == "dtd", variant.allocation == "dta"
-        instruction = observations[names[0]]["instruction"]
-        task_type = TASK_TYPES[int(instruction[0]) - 1]
-        candidates = kb_candidates(self.kb, env.world, instruction)
-        slots = [s for s in range(MAX_OBJECTS) if int(instruction[2 + s])]
-        length = 3 if task_type == "III" and int(instruction[-1]) else 2
-        state = Episode(
-            chains=[Chain(s, int(instruction[2 + s]), length=length) for s in slots],
-            receptacles=[],
-            current=[None] * n,
-        )
-        team = set([0] if variant.single else range(n))
-        rng = make_rng(episode_seed(episode_id), "learned")
-        prev = [NO_SUBGOAL] * n
-        recent: list[list[int]] = [[] for _ in range(n)]  # poses before the last steps
+        n = len(names)
         instruction_t = torch.as_tensor(instruction).unsqueeze(0)
         blocked = self._blocked(candidates)
         present: dict[int, torch.Tensor] = {}

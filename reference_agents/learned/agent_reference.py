@@ -7,27 +7,18 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from emtp_bench.learnable import make_learnable_env
 from emtp_bench.learnable.spaces import N_TYPES
-from emtp_bench.learnable.vocab import MAX_OBJECTS
-from emtp_bench.policy import episode_seed
-from emtp_bench.records.task import TASK_TYPES
-from emtp_bench.rng import make_rng
 from reference_agents.learned.agent import (
     INF,
     PUT,
     RECENT,
     STAY,
-    Chain,
-    Episode,
     LearnedAgent,
     Subtask,
     decompose,
     interaction_index,
-    kb_candidates,
 )
 from reference_agents.learned.model import DISTANCE_SCALE
-from reference_agents.learned.samples import NO_SUBGOAL
 
 
 @torch.no_grad()
@@ -56,25 +47,12 @@ def _receptacles(agent: LearnedAgent, sm, instruction, candidates: list[list[int
 @torch.no_grad()
 def run_reference(agent: LearnedAgent, episode_id: str) -> dict:
     """:meth:`LearnedAgent.run` as one plain loop (every model call every step)."""
-    env = make_learnable_env(agent.split, episode_id, communication=False, action_space="subgoal")
-    observations, _ = env.reset()
-    names = list(env.possible_agents)
+    start = agent.start(episode_id)
+    env, observations, names = start.env, start.observations, start.names
+    instruction, candidates, state = start.instruction, start.candidates, start.state
+    team, rng, prev, recent = start.team, start.rng, start.prev, start.recent
     n = len(names)
     model = agent.model
-    instruction = observations[names[0]]["instruction"]
-    task_type = TASK_TYPES[int(instruction[0]) - 1]
-    candidates = kb_candidates(agent.kb, env.world, instruction)
-    slots = [s for s in range(MAX_OBJECTS) if int(instruction[2 + s])]
-    length = 3 if task_type == "III" and int(instruction[-1]) else 2
-    state = Episode(
-        chains=[Chain(s, int(instruction[2 + s]), length=length) for s in slots],
-        receptacles=[],
-        current=[None] * n,
-    )
-    team = [0] if agent.variant.single else list(range(n))
-    rng = make_rng(episode_seed(episode_id), "learned")
-    prev = [NO_SUBGOAL] * n
-    recent: list[list[int]] = [[] for _ in range(n)]  # poses before the last steps
     first = True
     while env.agents:
         live = [a for a, name in enumerate(names) if name in env.agents]
