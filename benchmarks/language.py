@@ -313,7 +313,10 @@ def matched(groups: list[list[str]], size: int, seed: int, name: str = "paraphra
     """Diversity of random sets of tasks holding about ``size`` sentences (ALFRED valid's
     size), over MATCHED_DRAWS draws: the mean and the 2.5-97.5 percentile range."""
     rng = np.random.default_rng([seed, size])
-    per_task = np.mean([len(g) for g in groups]) if groups else 1
+    if not any(groups):
+        print(f"  {name}: none in this build")
+        return
+    per_task = np.mean([len(g) for g in groups])
     k = max(1, int(round(size / per_task)))
     words, d2 = [], []
     for _ in range(MATCHED_DRAWS):

@@ -51,8 +51,9 @@ def load(directory: str | Path, split: str, table: str) -> pd.DataFrame:
     """A typed pandas DataFrame of ``table`` (tasks, episodes, demonstrations) of a split.
 
     ``directory`` is a built dataset (``out/<recipe>``) or a public release; ``split`` is
-    train, valid_unseen or test_unseen. A release's withheld split has only ``episodes``,
-    with the public columns (``schemas/public_episodes.schema.json``).
+    train, valid_unseen or test_unseen, or another split directory of ``directory`` (a
+    subsample written by ``benchmarks/subsample_split.py``). A release's withheld split has
+    only ``episodes``, with the public columns (``schemas/public_episodes.schema.json``).
     ``frame.attrs["split_dir"]`` names the split directory read, so that
     ``make_env(frame.iloc[k])`` finds the episode's scene.
     """
@@ -63,11 +64,12 @@ def load(directory: str | Path, split: str, table: str) -> pd.DataFrame:
     from emtp_bench.records.release import PublicEpisodeRow
     from emtp_bench.scoring.answers import is_public_split
 
-    if split not in SPLIT_NAMES:
-        raise UnknownNameError("split", split, SPLIT_NAMES)
+    split_dir = Path(directory) / split
+    if split not in SPLIT_NAMES and not (split_dir / "episodes.parquet").exists():
+        found = [d.name for d in Path(directory).glob("*") if (d / "episodes.parquet").exists()]
+        raise UnknownNameError("split", split, [*SPLIT_NAMES, *found])
     if table not in TABLE_TYPES:
         raise UnknownNameError("table", table, TABLE_TYPES)
-    split_dir = Path(directory) / split
     if table == "episodes" and is_public_split(split_dir):
         frame = read_frame(split_dir / "episodes.parquet", PublicEpisodeRow)
     else:

@@ -7,6 +7,8 @@ import errno
 import json
 import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -308,6 +310,23 @@ def test_load_unknown_names_suggest_the_closest(dataset):
         UnknownNameError, match=r"unknown table 'episode'\. Did you mean 'episodes'"
     ):
         emtp_bench.load(dataset, "train", "episode")
+
+
+def test_load_reads_a_subsample_split_by_its_name(dataset, tmp_path):
+    copy = tmp_path / "dataset"
+    shutil.copytree(dataset, copy)
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "subsample_split.py"
+    subprocess.run(
+        [sys.executable, str(script), "--split", str(copy / "test_unseen"), "--episodes", "5"],
+        check=True,
+        capture_output=True,
+    )
+    episodes = emtp_bench.load(copy, "test_unseen_sub5", "episodes")
+    full = emtp_bench.load(copy, "test_unseen", "episodes")
+    assert len(episodes) == 5 and set(episodes["episode_id"]) <= set(full["episode_id"])
+    assert episodes.attrs["split_dir"] == str(copy / "test_unseen_sub5")
+    with pytest.raises(UnknownNameError, match=r"Did you mean 'test_unseen_sub5'"):
+        emtp_bench.load(copy, "test_unseen_sub6", "episodes")
 
 
 # the output directory ---------------------------------------------------------------------
