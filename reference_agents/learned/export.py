@@ -281,11 +281,12 @@ class _Job:
                 f"{self.data.path} is a public split: it ships no demonstrations to export"
             )
         path = self.data.path
-        self.demos = {
-            r["episode_id"]: r
-            for r in read_table(path / "demonstrations.parquet", DemonstrationRow).to_pylist()
-        }
-        tasks = read_table(path / "tasks.parquet", TaskRow).to_pylist()
+        demos = read_table(
+            path / "demonstrations.parquet", DemonstrationRow, columns=("episode_id", "actions")
+        )
+        self.demos = {r["episode_id"]: r for r in demos.to_pylist()}
+        task_columns = ("task_id", "receptacle", "object_answers")  # what a replay reads
+        tasks = read_table(path / "tasks.parquet", TaskRow, columns=task_columns).to_pylist()
         self.tasks = {r["task_id"]: r for r in tasks}
         self.instructions = instructions_of(path)
         ids = sorted(self.demos)
