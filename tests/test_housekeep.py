@@ -10,6 +10,7 @@ import jsonschema
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from parquet_files import assert_same_parquet
 
 from emtp_bench.cli.main import cli
 from emtp_bench.errors import InputError
@@ -251,7 +252,7 @@ def test_rederiving_reproduces_the_shipped_table(housekeep_root, tmp_path):
     )
     assert result.exit_code == 0, result.output
     assert "rows" in result.output and "direct" in result.output
-    assert out.read_bytes() == shipped_path().read_bytes()
+    assert_same_parquet(out, shipped_path())
 
 
 @pytest.mark.housekeep

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from parquet_files import assert_same_parquet
 
 from emtp_bench.io.manifest import Manifest
 from emtp_bench.kb.build import mine
@@ -186,17 +187,16 @@ def test_lexicon_holds_human_words(mined_all):
     assert {"trash can", "garbage can"} <= {w for w, _ in kb.words_for("GarbageCan")}
 
 
-def test_bundled_kb_is_reproduced_byte_for_byte(alfred_root, tmp_path):
+def test_bundled_kb_is_reproduced_table_for_table(alfred_root, tmp_path):
     """The KB shipped in the package is exactly what mining ALFRED's train split, on the
-    train floor plans of splits/ai2thor.json, gives."""
+    train floor plans of splits/ai2thor.json, gives: every table's schema, rows and row
+    groups (its bytes also depend on the pyarrow version that wrote it)."""
     mine(alfred_root, tmp_path, ["train"], on_bad="error", workers=2, floor_plans=TRAIN_PLANS)
     shipped = Manifest.read(bundled_dir())
     fresh = Manifest.read(tmp_path)
     assert shipped.provenance == fresh.provenance
     for name in TABLES:
-        assert (tmp_path / f"{name}.parquet").read_bytes() == (
-            bundled_dir() / f"{name}.parquet"
-        ).read_bytes(), f"{name}.parquet differs from the bundled KB; regenerate it"
+        assert_same_parquet(tmp_path / f"{name}.parquet", bundled_dir() / f"{name}.parquet")
 
 
 def test_mining_with_floor_plans_reads_only_those(alfred_root, tmp_path):
