@@ -1,9 +1,10 @@
 """Speed of the learning pipeline: export, training and the learned agent.
 
 Usage: python benchmarks/learn.py --build out/default --work DIR [--limit K] [--epochs N]
-       [--episodes M] [--workers W] [--export-only] [--reference]
+       [--episodes M] [--workers W] [--export-only] [--reference] [--train-split NAME]
 
-Exports the sub-goal samples of the build's train split (the first K episodes, all by
+Exports the sub-goal samples of the build's train split (or of the split NAME, e.g. the
+Easy subsample ``train_easy`` of benchmarks/subsample_split.py; the first K episodes, all by
 default) and of valid_unseen (with W worker processes, default 1; ``--reference`` times the
 reference path of ``export_episode`` instead of the fast one), trains the learned planner
 on the Easy train samples for N epochs (default 2, after one pre-training epoch), and runs
@@ -74,6 +75,11 @@ def main() -> None:
     p.add_argument("--build", required=True, type=Path, help="a built dataset (out/<recipe>)")
     p.add_argument("--work", required=True, type=Path, help="directory for samples and model")
     p.add_argument("--limit", type=int, default=None, help="train episodes to export")
+    p.add_argument(
+        "--train-split",
+        default="train",
+        help="the build's split to export and train on (e.g. train_easy, a subsample)",
+    )
     p.add_argument("--epochs", type=int, default=2)
     p.add_argument("--skip-training", action="store_true", help="reuse WORK/model and samples")
     p.add_argument("--episodes", type=int, default=50, help="test_unseen episodes to run")
@@ -88,7 +94,7 @@ def main() -> None:
         options = {"limit": args.limit, "progress": False, "workers": args.workers}
         options["reference"] = args.reference
         with Stage("export train") as stage:
-            summary = export_split(args.build / "train", work / "train", **options)
+            summary = export_split(args.build / args.train_split, work / "train", **options)
         print(stage.line(summary.samples, "samples"), f"({summary.episodes} episodes)")
         with Stage("export valid_unseen") as stage:
             valid = export_split(args.build / "valid_unseen", work / "valid", **options)
