@@ -166,6 +166,46 @@ class Episode:
     current: list[int | None] = field(default_factory=list)
 
 
+def holdings(state: Episode, n: int) -> list[int | None]:
+    """Per agent, the chain whose object it carries (None when its hands are empty)."""
+    holding: list[int | None] = [None] * n
+    for c, chain in enumerate(state.chains):
+        if chain.holder is not None and not chain.done:
+            holding[chain.holder] = c
+    return holding
+
+
+def current_subtasks(state: Episode, plans, live: list[int]) -> list[Subtask]:
+    """Each live agent's sub-task now: its chain's stage, or (0, 0, 0) without a chain."""
+    return [
+        plans[state.current[a]][state.chains[state.current[a]].stage]
+        if state.current[a] is not None
+        else (0, 0, 0)
+        for a in live
+    ]
+
+
+def joint_scores(dx: torch.Tensor, dy: torch.Tensor, rot: torch.Tensor) -> torch.Tensor:
+    """(agents, 9, 9, 4) log-probabilities of every sub-goal move, staying put excluded."""
+    scores = (
+        torch.log_softmax(dx, -1)[:, :, None, None]
+        + torch.log_softmax(dy, -1)[:, None, :, None]
+        + torch.log_softmax(rot, -1)[:, None, None, :]
+    )
+    scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
+    return scores
+
+
+def advance(state: Episode, acting: dict[str, tuple[int, Subtask]], infos: dict) -> None:
+    """Move each chain whose interaction succeeded to its next stage (and its holder)."""
+    for name, (a, subtask) in acting.items():
+        if infos[name]["result"] == "ok":
+            chain = state.chains[state.current[a]]
+            chain.stage += 1
+            released = chain.done or subtask[0] == PUT
+            chain.holder = None if released else a
+
+
 @dataclass
 class EpisodeStart:
     """What an episode's loop starts from: the env after ``reset()``, the instruction's
@@ -334,18 +374,9 @@ class LearnedAgent:
                     channels = np.array(needed) - 1
                     near = model.distances(sm, spatial, torch.from_numpy(channels)).numpy()
                     distances[:, channels] = near * DISTANCE_SCALE
-            holding = [None] * n
-            for c, chain in enumerate(state.chains):
-                if chain.holder is not None and not chain.done:
-                    holding[chain.holder] = c
-            self._assign(state, plans, distances, live, holding, first)
+            self._assign(state, plans, distances, live, holdings(state, n), first)
             first = False
-            subtasks = [
-                plans[state.current[a]][state.chains[state.current[a]].stage]
-                if state.current[a] is not None
-                else (0, 0, 0)
-                for a in live
-            ]
+            subtasks = current_subtasks(state, plans, live)
             # each agent's move: Stop without a chain, else its interaction when the mask
             # says it succeeds now, else a sub-goal move (None until the scores are known)
             moves: list[int | None] = []
@@ -369,12 +400,7 @@ class LearnedAgent:
                     present[k],
                     communicate=variant.communication,
                 )
-                scores = (
-                    torch.log_softmax(dx, -1)[:, :, None, None]
-                    + torch.log_softmax(dy, -1)[:, None, :, None]
-                    + torch.log_softmax(rot, -1)[:, None, None, :]
-                )  # (agents, 9, 9, 4)
-                scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
+                scores = joint_scores(dx, dy, rot)
             agents = env.world_state.agents
             acting: dict[str, tuple[int, Subtask]] = {}
             for row, a in enumerate(live):
@@ -392,12 +418,7 @@ class LearnedAgent:
                 actions[name] = move
                 prev[a] = move
             observations, _, _, _, infos = env.step(actions)
-            for name, (a, subtask) in acting.items():
-                if infos[name]["result"] == "ok":
-                    chain = state.chains[state.current[a]]
-                    chain.stage += 1
-                    released = chain.done or subtask[0] == PUT
-                    chain.holder = None if released else a
+            advance(state, acting, infos)
         return {"episode_id": episode_id, "actions": env.low_level_actions}
 
     @staticmethod

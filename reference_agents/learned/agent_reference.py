@@ -10,13 +10,15 @@ import torch
 from emtp_bench.learnable.spaces import N_TYPES
 from reference_agents.learned.agent import (
     INF,
-    PUT,
     RECENT,
-    STAY,
     LearnedAgent,
     Subtask,
+    advance,
+    current_subtasks,
     decompose,
+    holdings,
     interaction_index,
+    joint_scores,
 )
 from reference_agents.learned.model import DISTANCE_SCALE
 
@@ -76,18 +78,9 @@ def run_reference(agent: LearnedAgent, episode_id: str) -> dict:
             channels = torch.tensor([t - 1 for t in needed])
             near = model.distances(sm, spatial, channels).numpy() * DISTANCE_SCALE
             distances[:, channels.numpy()] = near
-        holding = [None] * n
-        for c, chain in enumerate(state.chains):
-            if chain.holder is not None and not chain.done:
-                holding[chain.holder] = c
-        agent._assign(state, plans, distances, live, holding, first)
+        agent._assign(state, plans, distances, live, holdings(state, n), first)
         first = False
-        subtasks = [
-            plans[state.current[a]][state.chains[state.current[a]].stage]
-            if state.current[a] is not None
-            else (0, 0, 0)
-            for a in live
-        ]
+        subtasks = current_subtasks(state, plans, live)
         dx, dy, rot, _ = model.subgoals(
             sm.unsqueeze(0),
             spatial.unsqueeze(0),
@@ -98,12 +91,7 @@ def run_reference(agent: LearnedAgent, episode_id: str) -> dict:
             torch.ones(1, len(live), dtype=torch.bool),
             communicate=agent.variant.communication,
         )
-        scores = (
-            torch.log_softmax(dx, -1)[:, :, None, None]
-            + torch.log_softmax(dy, -1)[:, None, :, None]
-            + torch.log_softmax(rot, -1)[:, None, None, :]
-        )  # (agents, 9, 9, 4)
-        scores[:, STAY[0], STAY[1], STAY[2]] = -1e9
+        scores = joint_scores(dx, dy, rot)
         acting: dict[str, tuple[int, Subtask]] = {}
         for row, a in enumerate(live):
             name = names[a]
@@ -123,10 +111,5 @@ def run_reference(agent: LearnedAgent, episode_id: str) -> dict:
             actions[name] = move
             prev[a] = move
         observations, _, _, _, infos = env.step(actions)
-        for name, (a, subtask) in acting.items():
-            if infos[name]["result"] == "ok":
-                chain = state.chains[state.current[a]]
-                chain.stage += 1
-                released = chain.done or subtask[0] == PUT
-                chain.holder = None if released else a
+        advance(state, acting, infos)
     return {"episode_id": episode_id, "actions": env.low_level_actions}
