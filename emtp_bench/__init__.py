@@ -58,15 +58,15 @@ def load(directory: str | Path, split: str, table: str) -> pd.DataFrame:
     ``make_env(frame.iloc[k])`` finds the episode's scene.
     """
     from emtp_bench.errors import UnknownNameError
-    from emtp_bench.io.parquet import read_frame
+    from emtp_bench.io.parquet import read_frame, table_exists
     from emtp_bench.pipeline.recipe import SPLIT_NAMES
     from emtp_bench.pipeline.validate import TABLE_TYPES
     from emtp_bench.records.release import PublicEpisodeRow
     from emtp_bench.scoring.answers import is_public_split
 
     split_dir = Path(directory) / split
-    if split not in SPLIT_NAMES and not (split_dir / "episodes.parquet").exists():
-        found = [d.name for d in Path(directory).glob("*") if (d / "episodes.parquet").exists()]
+    if split not in SPLIT_NAMES and not table_exists(split_dir / "episodes.parquet"):
+        found = [d.name for d in Path(directory).glob("*") if table_exists(d / "episodes.parquet")]
         raise UnknownNameError("split", split, [*SPLIT_NAMES, *found])
     if table not in TABLE_TYPES:
         raise UnknownNameError("table", table, TABLE_TYPES)
