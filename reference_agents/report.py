@@ -218,8 +218,9 @@ def _error(group: dict[str, Any], metric: str) -> tuple[float, float]:
 
 def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = None) -> Path:
     """Overall SR@2L and SPL of the Table III runs grouped by allocation (with 95%
-    intervals), SR against the step budget per agent, and the Table IV runs (PNG); a public
-    split is scored against its answer key ``answers``."""
+    intervals), SR against the step budget per agent, and the Table IV runs; with learned
+    runs, a third row of them beside their heuristic counterparts (PNG, SVG or PDF by
+    extension); a public split is scored against its answer key ``answers``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -227,7 +228,8 @@ def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = Non
     import numpy as np
 
     scores = load_scores(Path(split_dir), Path(runs), answers)
-    fig, axes = plt.subplots(2, 2, figsize=(16, 9))
+    learned = any(name.startswith("learned") for name in scores)
+    fig, axes = plt.subplots(3 if learned else 2, 2, figsize=(16, 13.5 if learned else 9))
     x = np.arange(len(ALLOCATIONS))
     width = 0.27
     for ax, metric in zip(axes[0], ("SR@2L", "SPL"), strict=True):
@@ -244,7 +246,7 @@ def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = Non
         ax.grid(axis="y", alpha=0.3)
         ax.legend(loc="upper center", ncol=3, fontsize=8)
     ax = axes[1][0]
-    for name in sorted(scores):
+    for name in sorted(k for k in scores if not k.startswith("learned")):
         xs, ys = _budget_curve(scores[name]["overall"])
         ax.plot(xs, ys, marker="o", lw=1, alpha=0.8, label=name)
     ax.set_xticks([1.5, 2.0, 3.0, 4.0], ["1.5 L", "2 L", "3 L", "max_steps"])
@@ -264,6 +266,19 @@ def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = Non
     ax.set_title("Table IV runs (%)")
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(axis="x", alpha=0.3)
+    if learned:
+        from reference_agents.learned.report import draw_learned
+
+        draw_learned(axes[2][0], scores)
+        ax = axes[2][1]
+        for name in sorted(k for k in scores if k.startswith("learned")):
+            xs, ys = _budget_curve(scores[name]["overall"])
+            ax.plot(xs, ys, marker="o", lw=1, alpha=0.8, label=name)
+        ax.set_xticks([1.5, 2.0, 3.0, 4.0], ["1.5 L", "2 L", "3 L", "max_steps"])
+        ax.set_ylabel("SR (%)")
+        ax.set_title("Learned runs: success within a step budget")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, loc="lower right")
     fig.suptitle(f"Reference agents on {Path(split_dir).name}")
     fig.tight_layout()
     out = Path(out)

@@ -283,7 +283,7 @@ def test_train_then_run_on_the_tiny_build_gives_a_valid_submission(
 
 def test_the_report_gains_the_learned_section(dataset, model_dir, tmp_path):
     from reference_agents.learned.run import run_learned
-    from reference_agents.report import render
+    from reference_agents.report import bar_chart, render
 
     runs = tmp_path / "runs"
     for variant in ("learned-dtd-dta", "learned-ftd-dta"):
@@ -296,8 +296,26 @@ def test_the_report_gains_the_learned_section(dataset, model_dir, tmp_path):
             workers=2,
         )
     text = render(dataset / "test_unseen", runs)
+    chart = bar_chart(dataset / "test_unseen", runs, tmp_path / "report.png")
+    assert chart.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     section = text[text.index("## The learned planner: Table III (FTD/DTD x FTA/DTA)") :]
     easy_dta = next(line for line in section.splitlines() if line.startswith("| Easy | DTA |"))
     assert "45.1 / 10.3" in easy_dta  # the paper's DTD-DTA Type I figure beside ours
     assert easy_dta.count(" - ") < easy_dta.count("|") - 3  # our cells are filled
     assert "| DTD over FTD |" in section
+
+
+def test_the_chart_draws_learned_runs_beside_their_heuristic_counterparts():
+    from reference_agents.learned.report import heuristic_counterpart, learned_bars
+
+    assert heuristic_counterpart("learned-dtd-fta-nocomm") == "dtd-fta-nocomm"
+    assert heuristic_counterpart("learned-single") == "single-dtd"
+    scores = {
+        "learned-single": {"overall": {"SPL": 0.1}},
+        "learned-dtd-dta": {"overall": {"SPL": 0.25}},
+        "dtd-dta": {"overall": {"SPL": 0.75}},
+    }
+    rows = learned_bars(scores, "SPL")
+    assert [name for name, _, _ in rows] == ["learned-dtd-dta", "learned-single"]
+    assert rows[0][1:] == (25.0, 75.0)
+    assert rows[1][1] == 10.0 and rows[1][2] != rows[1][2]  # no single-dtd run: NaN

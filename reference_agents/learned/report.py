@@ -151,6 +151,48 @@ def learned_orderings(results: dict[str, pd.DataFrame], metrics=("SR", "SPL")) -
     return "\n".join(lines) + "\n"
 
 
+def heuristic_counterpart(name: str) -> str:
+    """The reference agent a learned variant replaces parts of: ``learned-dtd-dta`` ->
+    ``dtd-dta``, ``learned-single`` -> ``single-dtd`` (both decompose with DTD)."""
+    rest = name.removeprefix("learned-")
+    return "single-dtd" if rest == "single" else rest
+
+
+def learned_bars(scores: dict[str, dict[str, Any]], metric: str) -> list[tuple[str, float, float]]:
+    """(run, overall ``metric`` in %, heuristic counterpart's in % or NaN) for every
+    learned run scored, in name order."""
+    rows = []
+    for name in sorted(k for k in scores if k.startswith("learned")):
+        other = scores.get(heuristic_counterpart(name))
+        heuristic = 100 * other["overall"][metric] if other else float("nan")
+        rows.append((name, 100 * scores[name]["overall"][metric], heuristic))
+    return rows
+
+
+def draw_learned(ax, scores: dict[str, dict[str, Any]]) -> None:
+    """Horizontal bars on ``ax``: SR@2L and SPL (%) of each learned run, with the same
+    figures of its heuristic counterpart where that run was scored too (hatched)."""
+    import numpy as np
+
+    rows = {m: learned_bars(scores, m) for m in ("SR@2L", "SPL")}
+    names = [name for name, _, _ in rows["SR@2L"]]
+    y = np.arange(len(names))
+    for k, metric in enumerate(("SR@2L", "SPL")):
+        learned = [v for _, v, _ in rows[metric]]
+        heuristic = [h for _, _, h in rows[metric]]
+        offset = (2 * k - 1.5) * 0.2
+        ax.barh(y + offset, learned, 0.2, label=f"{metric} learned")
+        ax.barh(
+            y + offset + 0.2, heuristic, 0.2, hatch="//", alpha=0.5, label=f"{metric} heuristic"
+        )
+    ax.set_yticks(y, names, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlim(0, 118)
+    ax.set_title("Learned runs beside their heuristic counterparts (%)")
+    ax.legend(loc="lower right", fontsize=7, ncol=2)
+    ax.grid(axis="x", alpha=0.3)
+
+
 def learned_section(scores: dict[str, dict[str, Any]], results: dict[str, pd.DataFrame]) -> str:
     """The report's learned section ('' without learned runs)."""
     learned = {k: v for k, v in scores.items() if k.startswith("learned")}
