@@ -108,28 +108,22 @@ def _prioritized(
     then fewest actions); ``None`` if no order yields one within the horizon.
 
     An agent's plan depends only on the agents planned before it, in their order, so each
-    prefix of the priority orders is planned once (the orders share their first agents)."""
+    prefix of the priority orders is planned once (the orders share their first agents);
+    a plan also depends only on the agent's start and stages, the cells over time of the
+    agents before it and the horizon, so it is remembered under those in ``routes.memo``
+    for the other allocations and episodes of the world's tasks."""
     movers = [a for a, order in enumerate(allocation) if order]
     idle = [a for a, order in enumerate(allocation) if not order]
-    idle_tracks = [[starts[a] >> 2] for a in idle]
-    planned: dict[tuple[int, ...], tuple[tuple[Action, ...], list[int]] | None] = {}
+    idle_tracks = tuple((starts[a] >> 2,) for a in idle)
+    horizon = lower + HORIZON_SLACK
+    planned: dict[tuple[int, ...], tuple[tuple[Action, ...], tuple[int, ...]] | None] = {}
 
-    def plan_last(prefix: tuple[int, ...]) -> tuple[tuple[Action, ...], list[int]] | None:
+    def plan_last(prefix: tuple[int, ...]) -> tuple[tuple[Action, ...], tuple[int, ...]] | None:
         """(actions, cells over time) of ``prefix[-1]`` after the agents before it."""
         if prefix not in planned:
-            reserved = Reservations(world.grid.n_cells)
-            for track in idle_tracks:
-                reserved.add(track)
-            for k in range(1, len(prefix)):
-                reserved.add(planned[prefix[:k]][1])
+            tracks = idle_tracks + tuple(planned[prefix[:k]][1] for k in range(1, len(prefix)))
             a = prefix[-1]
-            stages = routes.route(allocation[a]).stages
-            try:
-                actions = plan_agent(world, starts[a], stages, reserved, lower + HORIZON_SLACK)
-            except ExpertError:
-                planned[prefix] = None
-            else:
-                planned[prefix] = (tuple(actions), _track(world, starts[a], actions))
+            planned[prefix] = _plan_one(world, routes, starts[a], allocation[a], tracks, horizon)
         return planned[prefix]
 
     best = None
@@ -149,6 +143,35 @@ def _prioritized(
             ):
                 best = plan
     return best
+
+
+def _plan_one(
+    world: World,
+    routes: Routes,
+    start: int,
+    order: tuple[int, ...],
+    tracks: tuple[tuple[int, ...], ...],
+    horizon: int,
+) -> tuple[tuple[Action, ...], tuple[int, ...]] | None:
+    """(actions, cells over time) of the agent at ``start`` doing ``order`` while the cells
+    over time ``tracks`` are held, within ``horizon`` joint steps (``None``: no plan);
+    remembered in ``routes.memo.plans``."""
+    stages = routes.route(order).stages
+    plans = routes.memo.plans
+    key = (start, routes.memo.stage_keys(stages), tracks, horizon)
+    if key in plans:
+        return plans[key]
+    reserved = Reservations(world.grid.n_cells)
+    for track in tracks:
+        reserved.add(list(track))
+    try:
+        actions = plan_agent(world, start, stages, reserved, horizon)
+    except ExpertError:
+        found = None
+    else:
+        found = (tuple(actions), tuple(_track(world, start, actions)))
+    plans[key] = found
+    return found
 
 
 def _track(world: World, start: int, actions: Sequence[Action]) -> list[int]:
