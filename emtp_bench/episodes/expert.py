@@ -46,6 +46,8 @@ from emtp_bench.sim.world import World
 
 HORIZON_SLACK = 60  # extra joint steps the space-time search may use beyond the lower bound
 REPAIR_LIMIT = 32  # allocations whose collision repair is tried before giving up
+#: one agent's space-time plan: its actions, its cells over time, its actions but Wait
+Planned = tuple[tuple[Action, ...], tuple[int, ...], int]
 
 
 @dataclass(frozen=True)
@@ -116,10 +118,11 @@ def _prioritized(
     idle = [a for a, order in enumerate(allocation) if not order]
     idle_tracks = tuple((starts[a] >> 2,) for a in idle)
     horizon = lower + HORIZON_SLACK
-    planned: dict[tuple[int, ...], tuple[tuple[Action, ...], tuple[int, ...]] | None] = {}
+    planned: dict[tuple[int, ...], Planned | None] = {}
 
-    def plan_last(prefix: tuple[int, ...]) -> tuple[tuple[Action, ...], tuple[int, ...]] | None:
-        """(actions, cells over time) of ``prefix[-1]`` after the agents before it."""
+    def plan_last(prefix: tuple[int, ...]) -> Planned | None:
+        """(actions, cells over time, action count) of ``prefix[-1]`` after the agents
+        before it."""
         if prefix not in planned:
             tracks = idle_tracks + tuple(planned[prefix[:k]][1] for k in range(1, len(prefix)))
             a = prefix[-1]
@@ -127,22 +130,40 @@ def _prioritized(
         return planned[prefix]
 
     best = None
+    floor = {a: routes.cost(allocation[a], starts[a]) for a in movers}
     for priority in itertools.permutations(movers):
         per_agent: list[tuple[Action, ...]] = [()] * len(starts)
+        span = actions = 0  # joint steps and actions of the agents planned so far
+        rest = sum(floor.values())  # fewest actions of the agents not planned yet
         for k, a in enumerate(priority):
             found = plan_last(priority[: k + 1])
             if found is None:
                 break
             per_agent[a] = found[0]
+            span = max(span, len(found[0]))
+            actions += found[2]
+            rest -= floor[a]
+            if best is not None and _cannot_beat(
+                span, actions, rest, priority[k + 1 :], floor, best
+            ):
+                break
         else:  # every agent of this order has a plan
-            makespan = max(len(x) for x in per_agent)
-            plan = ExpertPlan(tuple(per_agent), allocation, makespan, lower, _count(per_agent))
+            plan = ExpertPlan(tuple(per_agent), allocation, span, lower, actions)
             if best is None or (plan.makespan, plan.total_actions) < (
                 best.makespan,
                 best.total_actions,
             ):
                 best = plan
     return best
+
+
+def _cannot_beat(span: int, actions: int, rest: int, later, floor: dict, best: ExpertPlan) -> bool:
+    """Whether an order whose first agents take ``span`` joint steps and ``actions``
+    actions, with agents ``later`` still to plan, must end at or above ``best``'s
+    (makespan, actions): each later agent takes at least its route's cost ``floor[a]``
+    in steps and in actions (its actions but Wait are a route through its stages)."""
+    low_span = max([span, *(floor[a] for a in later)])
+    return (low_span, actions + rest) >= (best.makespan, best.total_actions)
 
 
 def _plan_one(
@@ -152,10 +173,10 @@ def _plan_one(
     order: tuple[int, ...],
     tracks: tuple[tuple[int, ...], ...],
     horizon: int,
-) -> tuple[tuple[Action, ...], tuple[int, ...]] | None:
-    """(actions, cells over time) of the agent at ``start`` doing ``order`` while the cells
-    over time ``tracks`` are held, within ``horizon`` joint steps (``None``: no plan);
-    remembered in ``routes.memo.plans``."""
+) -> Planned | None:
+    """(actions, cells over time, actions other than Wait) of the agent at ``start`` doing
+    ``order`` while the cells over time ``tracks`` are held, within ``horizon`` joint steps
+    (``None``: no plan); remembered in ``routes.memo.plans``."""
     stages = routes.route(order).stages
     plans = routes.memo.plans
     key = (start, routes.memo.stage_keys(stages), tracks, horizon)
@@ -169,7 +190,7 @@ def _plan_one(
     except ExpertError:
         found = None
     else:
-        found = (tuple(actions), tuple(_track(world, start, actions)))
+        found = (tuple(actions), tuple(_track(world, start, actions)), _count([actions]))
     plans[key] = found
     return found
 
