@@ -2,8 +2,10 @@
 
 Distance fields (:func:`emtp_bench.nav.paths._reverse_bfs` against
 ``_reverse_bfs_reference``), staged fields (:func:`emtp_bench.nav.staged.staged_field`
-against ``staged_field_reference``) and the layered space-time search
-(:func:`emtp_bench.episodes.spacetime._search_compiled` against ``_search_reference``) are
+against ``staged_field_reference``, :func:`~emtp_bench.nav.staged.stage_before` against
+``stage_before_reference``) and the layered space-time search
+(:func:`emtp_bench.episodes.spacetime._search_compiled`, which unpacks the per-cell packed
+layers of the kernel, against ``_search_reference``) are
 compared on random grids and, for the fields, on every object of the 120 floor plans.
 """
 
@@ -20,10 +22,12 @@ from emtp_bench.episodes.chains import Stage
 from emtp_bench.episodes.paths import ExpertError
 from emtp_bench.episodes.spacetime import (
     Reservations,
+    _pack,
     _reconstruct,
     _reconstruct_compiled,
     _search_compiled,
     _search_reference,
+    _unpack,
     plan_agent,
     plan_agent_reference,
 )
@@ -35,7 +39,12 @@ from emtp_bench.nav.paths import (
     _reverse_bfs_reference,
     _search_table,
 )
-from emtp_bench.nav.staged import staged_field, staged_field_reference
+from emtp_bench.nav.staged import (
+    stage_before,
+    stage_before_reference,
+    staged_field,
+    staged_field_reference,
+)
 from emtp_bench.sim.actions import PICKUP
 from emtp_bench.sim.rules import Rules
 from emtp_bench.sim.world import World
@@ -84,6 +93,32 @@ def _compare_fields(grid: NavGrid, goal_sets, blocked, sources) -> None:
 def test_compiled_fields_equal_the_reference_on_random_grids(case):
     cells, goal_sets, blocked, sources = case
     _compare_fields(NavGrid(np.array(cells)), goal_sets, blocked, sources)
+
+
+@st.composite
+def stage_cases(draw):
+    cells = draw(grids())
+    n_states = 4 * len(cells)
+    goals = draw(st.lists(st.integers(0, n_states - 1), max_size=8, unique=True))
+    costs = st.one_of(st.integers(0, 60), st.just(int(UNREACHABLE)))
+    after = draw(st.lists(costs, min_size=n_states, max_size=n_states))
+    return cells, sorted(goals), after
+
+
+@settings(max_examples=200, deadline=None)
+@given(stage_cases())
+def test_stage_before_equals_the_reference_on_random_grids(case):
+    cells, goals, after = case
+    grid = NavGrid(np.array(cells))
+    goal_states = np.array(goals, dtype=np.int64)
+    for dtype in (np.int32, np.int64):
+        tail = np.array(after, dtype=dtype)
+        field, initial = stage_before(grid, goal_states, tail)
+        field_ref, initial_ref = stage_before_reference(grid, goal_states, tail)
+        assert field.dtype == field_ref.dtype == np.int32
+        assert initial.dtype == initial_ref.dtype == np.int64
+        assert np.array_equal(field, field_ref)
+        assert np.array_equal(initial, initial_ref)
 
 
 @pytest.mark.alfred
@@ -158,6 +193,27 @@ def test_compiled_space_time_search_equals_the_reference(case):
     assert (reference is None) == (compiled is None)
     if reference is not None:
         assert np.array_equal(np.array(reference), compiled)
+
+
+@settings(max_examples=200, deadline=None)
+@given(search_cases())
+def test_last_held_agrees_with_the_free_table(case):
+    """A cell is free from ``t`` on exactly when its last held time is before ``t``."""
+    _cells, _tracks, _goals, _start, horizon = case
+    _world, reserved, _goal_masks = _search_setup(case)
+    last = reserved.last_held()
+    for t in range(horizon + 2):
+        assert np.array_equal(reserved.free_forever_from(t), last < t)
+
+
+@settings(max_examples=200, deadline=None)
+@given(search_cases())
+def test_packed_layers_round_trip(case):
+    _cells, _tracks, goals, start, horizon = case
+    world, reserved, goal_masks = _search_setup(case)
+    layers = _search_reference(world, start, goal_masks, reserved, horizon)
+    if layers is not None:
+        assert np.array_equal(_unpack(_pack(np.array(layers))), np.array(layers))
 
 
 @settings(max_examples=200, deadline=None)

@@ -27,7 +27,7 @@ import numpy as np
 
 from emtp_bench.episodes.chains import Chain, Stage
 from emtp_bench.nav.paths import UNREACHABLE
-from emtp_bench.nav.staged import staged_field
+from emtp_bench.nav.staged import stage_before
 from emtp_bench.sim.actions import PUT
 from emtp_bench.sim.world import World
 
@@ -64,11 +64,7 @@ def _prepend(world: World, stages: Sequence[Stage], tail: np.ndarray | None):
     initial: list[np.ndarray] = []
     after = np.zeros(world.n_states, dtype=np.int32) if tail is None else tail
     for stage in reversed(stages):
-        init = np.full(world.n_states, UNREACHABLE, dtype=np.int64)
-        cost = after[stage.goal_states].astype(np.int64)
-        ok = cost < UNREACHABLE
-        init[stage.goal_states[ok]] = cost[ok] + 1
-        after = staged_field(world.grid, init)
+        after, init = stage_before(world.grid, stage.goal_states, after)
         fields.append(after)
         initial.append(init)
     return fields[::-1], initial[::-1]

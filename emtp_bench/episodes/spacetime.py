@@ -20,6 +20,8 @@ from emtp_bench.episodes.paths import ExpertError, instance_at
 from emtp_bench.sim.actions import MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT, WAIT, Action
 from emtp_bench.sim.world import World
 
+FOREVER = 2**62  # Reservations.last_held of a cell where a planned agent ends
+
 
 class Reservations:
     """Cells held by planned agents over time; after its plan an agent keeps its last cell."""
@@ -42,25 +44,43 @@ class Reservations:
             masks[np.arange(len(cells)), cells] = True
             masks[len(cells) :, cells[-1]] = True
         self._masks = masks
-        free = ~np.logical_or.accumulate(masks[::-1], axis=0)[::-1]
-        self._free = free
+        self._free = None
 
     def mask(self, t: int) -> np.ndarray:
         if self._masks is None or t >= len(self._masks):
             self._build(max(t, 64))
         return self._masks[t]
 
+    def masks(self, t: int) -> np.ndarray:
+        """The (time, cell) bool table of :meth:`mask`, covering every time up to at
+        least ``t``."""
+        self.mask(t)
+        return self._masks
+
     def tables(self, t: int) -> tuple[np.ndarray, np.ndarray]:
         """The (time, cell) bool tables of :meth:`mask` and :meth:`free_forever_from`,
         covering every time up to at least ``t``."""
-        self.mask(t)
+        self.free_forever_from(t)
         return self._masks, self._free
 
     def free_forever_from(self, t: int) -> np.ndarray:
         """Cells no planned agent occupies at any time >= t."""
-        if self._free is None or t >= len(self._free):
-            self._build(max(t, 64))
+        masks = self.masks(t)
+        if self._free is None:
+            self._free = ~np.logical_or.accumulate(masks[::-1], axis=0)[::-1]
         return self._free[t]
+
+    def last_held(self) -> np.ndarray:
+        """int64 per cell: the last time a planned agent occupies it (-1: never;
+        :data:`FOREVER` for a cell where an agent ends), so the cell is free at every time
+        ``>= t`` exactly when ``last_held < t``."""
+        last = np.full(self.n_cells, -1, dtype=np.int64)
+        for track in self.tracks:
+            cells = np.asarray(track, dtype=np.int64)
+            np.maximum.at(last, cells, np.arange(len(cells), dtype=np.int64))
+        for track in self.tracks:
+            last[track[-1]] = FOREVER
+        return last
 
 
 def plan_agent(
@@ -68,9 +88,9 @@ def plan_agent(
 ) -> list[Action]:
     """Fewest-steps actions doing ``stages`` from ``start`` while avoiding ``reserved``.
 
-    The layers come from the compiled search (:func:`_search_compiled`); the same plan as
-    :func:`plan_agent_reference`, which keeps the definition in numpy."""
-    return _plan(world, start, stages, reserved, horizon, _search_compiled, _reconstruct_compiled)
+    The layers come from the compiled search, packed per cell (:func:`_search_packed`);
+    the same plan as :func:`plan_agent_reference`, which keeps the definition in numpy."""
+    return _plan(world, start, stages, reserved, horizon, _search_packed, _reconstruct_packed)
 
 
 def plan_agent_reference(
@@ -144,55 +164,97 @@ def _search_reference(world, start, goal_masks, reserved, horizon):
 
 
 def _search_compiled(world, start, goal_masks, reserved, horizon):
-    """:func:`_search_reference` run by the compiled kernel (the same layers)."""
-    masks, free = reserved.tables(horizon + 1)
-    layers, last = _layers_kernel(world.grid.succ, goal_masks, masks, free, start, horizon)
+    """:func:`_search_reference` run by the compiled kernel (the same layers, as an array
+    ``[t, stage, state]``)."""
+    packed = _search_packed(world, start, goal_masks, reserved, horizon)
+    return None if packed is None else _unpack(packed)
+
+
+def _search_packed(world, start, goal_masks, reserved, horizon):
+    """The layers of :func:`_search_reference` packed per cell (:func:`_layers_kernel`):
+    an array ``[t, stage, cell]`` of uint8 whose bit ``h`` is state ``4 * cell + h``
+    (``None`` if no layer holds a finished state within ``horizon``)."""
+    masks = reserved.masks(horizon + 1)
+    goal_bits = _pack(goal_masks[None])[0]
+    layers, last = _layers_kernel(
+        world.grid.neighbours, goal_bits, masks, reserved.last_held(), start, horizon
+    )
     return None if last < 0 else layers[: last + 1]
 
 
+def _pack(layers: np.ndarray) -> np.ndarray:
+    """Bool ``[..., state]`` as uint8 ``[..., cell]``, bit ``h`` for state ``4 * cell + h``."""
+    layers = np.asarray(layers, dtype=bool)
+    bits = layers.reshape(*layers.shape[:-1], -1, 4).astype(np.uint8)
+    return (bits << np.arange(4, dtype=np.uint8)).sum(axis=-1, dtype=np.uint8)
+
+
+def _unpack(packed: np.ndarray) -> np.ndarray:
+    """The bool ``[..., state]`` array of :func:`_pack`'s packed ``[..., cell]``."""
+    bits = (packed[..., None] >> np.arange(4, dtype=np.uint8)) & 1
+    return bits.reshape(*packed.shape[:-1], -1).astype(bool)
+
+
 @numba.njit(cache=True, nogil=True)
-def _layers_kernel(succ, goal_masks, masks, free, start, horizon):  # pragma: no cover - compiled
-    """Layers of :func:`_search_reference` over the successor table ``succ`` (columns
-    MoveAhead, RotateLeft, RotateRight; -1 where blocked), the reservation ``masks`` and
-    ``free`` tables ``[t, cell]``; returns the layers and the last one's index (-1: none)."""
-    n_stage, n = goal_masks.shape
+def _layers_kernel(
+    neighbours, goal_bits, masks, last_held, start, horizon
+):  # pragma: no cover - compiled
+    """Packed layers of :func:`_search_reference` (``[t, stage, cell]``, bit ``h`` for
+    heading ``h``) over the grid's ``neighbours`` (the cell one step along each heading,
+    -1 where none), the stages' packed goal states ``goal_bits[stage, cell]``, the
+    reservation ``masks[t, cell]`` and ``last_held[cell]``
+    (:meth:`Reservations.last_held`); returns the layers and the last one's index (-1:
+    none). A cell's four headings are expanded together: Wait keeps them, RotateLeft
+    and RotateRight turn them (heading ``h`` to ``h - 1`` and ``h + 1``, modulo 4), and
+    MoveAhead takes each to the neighbour along it."""
+    n_stage, n_cells = goal_bits.shape
     capacity = 32
-    layers = np.zeros((capacity, n_stage + 1, n), dtype=np.bool_)
-    layers[0, 0, start] = True
+    layers = np.zeros((capacity, n_stage + 1, n_cells), dtype=np.uint8)
+    layers[0, 0, start >> 2] = np.uint8(1 << (start & 3))
+    top = 0  # the highest stage holding a state in layer t
     for t in range(horizon):
         if t + 1 >= capacity:
-            grown = np.zeros((2 * capacity, n_stage + 1, n), dtype=np.bool_)
+            grown = np.zeros((2 * capacity, n_stage + 1, n_cells), dtype=np.uint8)
             grown[:capacity] = layers
             layers = grown
             capacity *= 2
         h_now = masks[t]
         h_next = masks[t + 1]
         reached = False
-        for k in range(n_stage):
-            for s in range(n):
-                if not layers[t, k, s] or h_next[s >> 2]:
+        new_top = top
+        for k in range(min(top, n_stage - 1) + 1):
+            row = layers[t, k]
+            out = layers[t + 1, k]
+            up = layers[t + 1, k + 1]
+            goal = goal_bits[k]
+            for c in range(n_cells):
+                m = row[c]
+                if m == 0 or h_next[c]:
                     continue
-                layers[t + 1, k, s] = True
-                layers[t + 1, k, succ[s, 1]] = True
-                layers[t + 1, k, succ[s, 2]] = True
-                d = succ[s, 0]
-                if d >= 0 and not (h_now[d >> 2] or h_next[d >> 2]):
-                    layers[t + 1, k, d] = True
-                if goal_masks[k, s]:
-                    layers[t + 1, k + 1, s] = True
                 reached = True
+                out[c] |= m | (((m >> 1) | (m << 3)) & 15) | (((m << 1) | (m >> 3)) & 15)
+                for h in range(4):
+                    if m & (1 << h):
+                        d = neighbours[c, h]
+                        if d >= 0 and not (h_now[d] or h_next[d]):
+                            out[d] |= np.uint8(1 << h)
+                g = m & goal[c]
+                if g:
+                    up[c] |= g
+                    new_top = max(new_top, k + 1)
         finished = False
-        free_now = free[t + 1]
-        for s in range(n):
-            if layers[t + 1, n_stage, s]:
-                if free_now[s >> 2]:
+        done = layers[t + 1, n_stage]
+        for c in range(n_cells):
+            if done[c]:
+                if last_held[c] <= t:  # free from t + 1 on
                     finished = True
                 else:
-                    layers[t + 1, n_stage, s] = False
+                    done[c] = 0
         if finished:
             return layers, t + 1
         if not reached:
             break
+        top = new_top
     return layers, -1
 
 
@@ -240,9 +302,13 @@ def _reconstruct(world, stages, layers, reserved, goal_masks) -> list[Action]:
 def _reconstruct_compiled(world, stages, layers, reserved, goal_masks) -> list[Action]:
     """:func:`_reconstruct` with the walk back run by the compiled kernel (the same
     choices); ``layers`` is an array ``[t, stage, state]`` or a list of layers."""
-    layers = np.asarray(layers)
-    masks, _free = reserved.tables(len(layers))
-    stage_of, state_of, codes = _walk_back_kernel(world.grid.succ, layers, masks, goal_masks)
+    return _reconstruct_packed(world, stages, _pack(np.asarray(layers)), reserved, goal_masks)
+
+
+def _reconstruct_packed(world, stages, packed, reserved, goal_masks) -> list[Action]:
+    """:func:`_reconstruct_compiled` over layers packed per cell (:func:`_pack`)."""
+    masks = reserved.masks(len(packed))
+    stage_of, state_of, codes = _walk_back_kernel(world.grid.succ, packed, masks, goal_masks)
     if len(codes) and codes[0] == _FAILED:  # pragma: no cover - layers are consistent
         raise ExpertError("space-time plan could not be reconstructed")
     actions: list[Action] = []
@@ -263,14 +329,15 @@ _FAILED = -2  # no consistent predecessor
 
 @numba.njit(cache=True, nogil=True)
 def _walk_back_kernel(succ, layers, masks, goal_masks):  # pragma: no cover - compiled
-    """:func:`_reconstruct`'s walk over ``layers[t, stage, state]``: per step, in time
-    order, the stage and state it starts from and its code (an action code, ``_INTERACT``
-    for the stage's interaction); codes ``[_FAILED]`` if a step has no predecessor."""
+    """:func:`_reconstruct`'s walk over the packed ``layers[t, stage, cell]`` (bit ``h``:
+    state ``4 * cell + h``): per step, in time order, the stage and state it starts from
+    and its code (an action code, ``_INTERACT`` for the stage's interaction); codes
+    ``[_FAILED]`` if a step has no predecessor."""
     n_stage, n = goal_masks.shape
     last = layers.shape[0] - 1
     state = 0
     for s in range(n):
-        if layers[last, n_stage, s]:
+        if _held(layers, last, n_stage, s):
             state = s
             break
     source = np.full(n, -1, dtype=np.int64)  # ahead_source: the last state moving into s
@@ -287,12 +354,13 @@ def _walk_back_kernel(succ, layers, masks, goal_masks):  # pragma: no cover - co
         h_next = masks[t]
         stays = not h_next[state >> 2]
         prev_stage, prev_state, code = -1, -1, _FAILED
-        if stage > 0 and layers[t - 1, stage - 1, state] and goal_masks[stage - 1, state] and stays:
+        interacts = stage > 0 and goal_masks[stage - 1, state] and stays
+        if interacts and _held(layers, t - 1, stage - 1, state):
             prev_stage, prev_state, code = stage - 1, state, _INTERACT
         elif stage < n_stage:
             p = source[state]
             entering_ok = not (h_now[state >> 2] or h_next[state >> 2])
-            if p >= 0 and layers[t - 1, stage, p] and not h_next[p >> 2] and entering_ok:
+            if p >= 0 and _held(layers, t - 1, stage, p) and not h_next[p >> 2] and entering_ok:
                 prev_stage, prev_state, code = stage, p, MOVE_AHEAD
             else:
                 for column in (1, 2):  # succ's RotateLeft, then RotateRight column
@@ -303,10 +371,10 @@ def _walk_back_kernel(succ, layers, masks, goal_masks):  # pragma: no cover - co
                         if succ[r, column] == state:
                             q = r
                             break
-                    if q >= 0 and layers[t - 1, stage, q] and stays:
+                    if q >= 0 and _held(layers, t - 1, stage, q) and stays:
                         prev_stage, prev_state, code = stage, q, rotation
                         break
-                if code == _FAILED and layers[t - 1, stage, state] and stays:
+                if code == _FAILED and _held(layers, t - 1, stage, state) and stays:
                     prev_stage, prev_state, code = stage, state, WAIT
         if code == _FAILED:
             failed = np.full(1, _FAILED, dtype=np.int64)
@@ -316,6 +384,12 @@ def _walk_back_kernel(succ, layers, masks, goal_masks):  # pragma: no cover - co
         codes[t - 1] = code
         stage, state = prev_stage, prev_state
     return stage_of, state_of, codes
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _held(layers, t, stage, state):  # pragma: no cover - compiled
+    """Whether packed ``layers`` hold ``state`` at ``stage`` in layer ``t``."""
+    return (layers[t, stage, state >> 2] >> (state & 3)) & 1 == 1
 
 
 def _rot_source(table: list[int], state: int) -> int | None:

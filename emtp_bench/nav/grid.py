@@ -305,6 +305,14 @@ class NavGrid:
         return out
 
     @cached_property
+    def search_table(self) -> np.ndarray:
+        """(n_states, 3) int64 :attr:`pred` with -1 replaced by the sentinel ``n_states``
+        (the table the compiled searches read; read-only)."""
+        out = np.where(self.pred >= 0, self.pred, self.n_states)
+        out.setflags(write=False)
+        return out
+
+    @cached_property
     def pred(self) -> np.ndarray:
         """(n_states, 3) int64 predecessor table: ``pred[s, a]`` is the state from which action
         ``ACTIONS[a]`` leads to ``s``, or -1 if no state does (MoveAhead from outside the grid)."""

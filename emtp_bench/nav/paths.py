@@ -66,10 +66,12 @@ def _blocked_mask(grid: NavGrid, blocked_cells: ArrayLike | None) -> np.ndarray 
 
 
 def _search_table(grid: NavGrid, blocked: np.ndarray | None) -> np.ndarray:
-    """Predecessor table with -1 replaced by the local sentinel ``n_states``."""
-    table = np.where(grid.pred >= 0, grid.pred, grid.n_states)
-    if blocked is not None:
-        table[np.repeat(blocked, N_HEADINGS), MOVE_AHEAD] = grid.n_states
+    """Predecessor table with -1 replaced by the local sentinel ``n_states`` (without
+    ``blocked``, the grid's read-only :attr:`~emtp_bench.nav.grid.NavGrid.search_table`)."""
+    if blocked is None:
+        return grid.search_table
+    table = grid.search_table.copy()
+    table[np.repeat(blocked, N_HEADINGS), MOVE_AHEAD] = grid.n_states
     return table
 
 

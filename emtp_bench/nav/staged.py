@@ -6,6 +6,10 @@ the cost of reaching a stage's goal and then finishing the remaining stages from
 :func:`staged_field_reference` is Dial's bucket algorithm run backwards over the
 predecessor table, one level at a time with numpy; :func:`staged_field` computes the same
 field with a compiled two-queue search.
+
+:func:`stage_before` is one step of a route's fields built backwards: the initial costs
+of a stage whose goal states are followed by a tail with field ``after``, and their staged
+field, in one compiled call (:func:`stage_before_reference` is its numpy definition).
 """
 
 from __future__ import annotations
@@ -65,6 +69,52 @@ def _staged_kernel(table, n, sources, costs):  # pragma: no cover - compiled
     for s in range(n):
         out[s] = dist[s] if dist[s] < UNREACHABLE else UNREACHABLE
     return out
+
+
+def stage_before(
+    grid: NavGrid, goal_states: np.ndarray, after: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(int32 field, int64 initial) of a stage ending at ``goal_states`` (one action, the
+    interaction) followed by a tail that takes ``after[x]`` actions from state ``x``:
+    ``initial[s] = after[s] + 1`` at the goal states where the tail is reachable
+    (:data:`UNREACHABLE` elsewhere) and the field is ``staged_field(grid, initial)``."""
+    goals = np.asarray(goal_states, dtype=np.int64)
+    return _stage_before_kernel(grid.search_table, grid.n_states, goals, np.asarray(after))
+
+
+@numba.njit(cache=True, nogil=True)
+def _stage_before_kernel(table, n, goals, after):  # pragma: no cover - compiled
+    """:func:`stage_before_reference` over the search ``table``: the initial costs, then
+    :func:`_staged_kernel` from the sources in state order, stably sorted by cost."""
+    initial = np.full(n, np.int64(UNREACHABLE), dtype=np.int64)
+    for g in goals:
+        cost = np.int64(after[g])
+        if cost < UNREACHABLE:
+            initial[g] = cost + 1
+    count = 0
+    for s in range(n):
+        if initial[s] < UNREACHABLE:
+            count += 1
+    sources = np.empty(count, dtype=np.int64)
+    k = 0
+    for s in range(n):
+        if initial[s] < UNREACHABLE:
+            sources[k] = s
+            k += 1
+    costs = initial[sources]
+    order = np.argsort(costs, kind="mergesort")
+    return _staged_kernel(table, n, sources[order], costs[order]), initial
+
+
+def stage_before_reference(
+    grid: NavGrid, goal_states: np.ndarray, after: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`stage_before` with numpy and :func:`staged_field_reference`."""
+    initial = np.full(grid.n_states, UNREACHABLE, dtype=np.int64)
+    cost = after[goal_states].astype(np.int64)
+    ok = cost < UNREACHABLE
+    initial[goal_states[ok]] = cost[ok] + 1
+    return staged_field_reference(grid, initial), initial
 
 
 def staged_field_reference(
