@@ -32,7 +32,7 @@ from emtp_bench.episodes.chains import build_chains
 from emtp_bench.episodes.expert import ExpertPlan, plan_episode
 from emtp_bench.episodes.paths import ExpertError
 from emtp_bench.episodes.placement import Placement, placer
-from emtp_bench.episodes.routes import Routes, WorldMemo
+from emtp_bench.episodes.routes import Routes
 from emtp_bench.errors import EmtpError
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
 from emtp_bench.records.task import TaskRow
@@ -92,19 +92,17 @@ def episodes_for_scene(
     hard = scene.kind == "house"
     episodes: list[EpisodeRow] = []
     demos: list[DemonstrationRow] = []
-    worlds: dict[tuple, tuple[World, WorldMemo]] = {}
+    worlds: dict[tuple, World] = {}
     dropped: Counter = Counter()
     for task in tasks:
         spec = spec_of_row(task)
         removed = frozenset(task.removed_objects)
         scattered = scattered_moves(task.scattered)
-        found = worlds.get((removed, scattered))
-        if found is None:
-            world = World(scene, rules, removed, scattered)
-            found = worlds[(removed, scattered)] = (world, WorldMemo())
-        world, memo = found
+        world = worlds.get((removed, scattered))
+        if world is None:
+            world = worlds[(removed, scattered)] = World(scene, rules, removed, scattered)
         chains = build_chains(world, spec)
-        routes = Routes(world, chains, memo)
+        routes = Routes(world, chains)
         goal = spec.goal()
         lenient = spec.lenient_goal()
         place = placer(world, spec, [routes.single(c) for c in range(len(chains))], hard)

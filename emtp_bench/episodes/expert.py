@@ -111,9 +111,9 @@ def _prioritized(
 
     An agent's plan depends only on the agents planned before it, in their order, so each
     prefix of the priority orders is planned once (the orders share their first agents);
-    a plan also depends only on the agent's start and stages, the cells over time of the
-    agents before it and the horizon, so it is remembered under those in ``routes.memo``
-    for the other allocations and episodes of the world's tasks."""
+    a plan also depends only on the agent's start and chain order, the cells over time of
+    the agents before it and the horizon, so it is remembered under those in
+    ``routes.plans`` for the task's other allocations and episodes."""
     movers = [a for a, order in enumerate(allocation) if order]
     idle = [a for a, order in enumerate(allocation) if not order]
     idle_tracks = tuple((starts[a] >> 2,) for a in idle)
@@ -176,17 +176,16 @@ def _plan_one(
 ) -> Planned | None:
     """(actions, cells over time, actions other than Wait) of the agent at ``start`` doing
     ``order`` while the cells over time ``tracks`` are held, within ``horizon`` joint steps
-    (``None``: no plan); remembered in ``routes.memo.plans``."""
-    stages = routes.route(order).stages
-    plans = routes.memo.plans
-    key = (start, routes.memo.stage_keys(stages), tracks, horizon)
+    (``None``: no plan); remembered in ``routes.plans``."""
+    plans = routes.plans
+    key = (start, order, tracks, horizon)
     if key in plans:
         return plans[key]
     reserved = Reservations(world.grid.n_cells)
     for track in tracks:
         reserved.add(list(track))
     try:
-        actions = plan_agent(world, start, stages, reserved, horizon)
+        actions = plan_agent(world, start, routes.route(order).stages, reserved, horizon)
     except ExpertError:
         found = None
     else:

@@ -70,59 +70,11 @@ def _prepend(world: World, stages: Sequence[Stage], tail: np.ndarray | None):
     return fields[::-1], initial[::-1]
 
 
-StageKey = tuple  # (code, target types, goal states' bytes, instances) of a Stage
-
-
-class WorldMemo:
-    """What the routes of one world's tasks share: the fields and initial costs of each
-    stage sequence (a route's fields depend only on the world and its stages, and tasks
-    of a scene often share chains), and collision repair's space-time plans
-    (:func:`emtp_bench.episodes.expert._prioritized`), by (start state, stage keys, cells
-    over time of the agents planned before, horizon)."""
-
-    def __init__(self):
-        self._keys: dict[int, tuple[Stage, StageKey]] = {}
-        self._fields: dict[tuple[StageKey, ...], tuple[tuple, tuple]] = {}
-        self.plans: dict[tuple, tuple | None] = {}
-
-    def key(self, stage: Stage) -> StageKey:
-        """The stage's content as a hashable key (remembered per stage object)."""
-        found = self._keys.get(id(stage))
-        if found is None:
-            content = (stage.code, stage.target_types, stage.goal_states.tobytes())
-            found = self._keys[id(stage)] = (stage, (*content, stage.instances))
-        return found[1]
-
-    def stage_keys(self, stages: Sequence[Stage]) -> tuple[StageKey, ...]:
-        return tuple(self.key(st) for st in stages)
-
-    def fields_of(
-        self, world: World, stages: tuple[Stage, ...]
-    ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
-        """(fields, initial) of doing ``stages`` in order (the first stage's field and
-        initial costs put before those of the rest), memoised by the stages' keys."""
-        key = self.stage_keys(stages)
-        found = self._fields.get(key)
-        if found is None:
-            if len(stages) == 1:
-                rest: tuple[tuple, tuple] = ((), ())
-                tail = None
-            else:
-                rest = self.fields_of(world, stages[1:])
-                tail = rest[0][0]
-            fields, initial = _prepend(world, stages[:1], tail)
-            found = ((fields[0], *rest[0]), (initial[0], *rest[1]))
-            self._fields[key] = found
-        return found
-
-
 class Routes:
-    """Memoised routes over the chains of one task (one world); ``memo`` may be shared by
-    the Routes of the world's other tasks."""
+    """Memoised routes over the chains of one task (one world)."""
 
-    def __init__(self, world: World, chains: Sequence[Chain], memo: WorldMemo | None = None):
+    def __init__(self, world: World, chains: Sequence[Chain]):
         self.world = world
-        self.memo = memo if memo is not None else WorldMemo()
         self.chains = tuple(chains)
         self.stages = tuple(ch.stages for ch in chains)
         self._routes: dict[tuple[int, ...], Route] = {}
@@ -131,6 +83,10 @@ class Routes:
         self._gaps: dict[tuple[int, int], int] = {}
         self._orders: dict[tuple[int, ...], tuple[tuple[int, tuple[int, ...]], ...]] = {}
         self._floors: dict[tuple[int, ...], tuple[int, ...]] = {}
+        #: collision repair's space-time plans of one agent, by (start state, chain order,
+        #: cells over time of the agents planned before it, horizon), for the task's other
+        #: allocations and episodes (:func:`emtp_bench.episodes.expert._prioritized`)
+        self.plans: dict[tuple, tuple | None] = {}
 
     def holds_after(self, c: int) -> bool:
         """Whether chain ``c`` ends with its object still in the hand."""
@@ -145,8 +101,7 @@ class Routes:
         """(field, initial) of parking chain ``c``'s object, then doing ``tail``."""
         key = (c, tail)
         if key not in self._parked:
-            stages = (self.park(c), *self.route(tail).stages)
-            fields, initial = self.memo.fields_of(self.world, stages)
+            fields, initial = _prepend(self.world, [self.park(c)], self.route(tail).fields[0])
             self._parked[key] = (fields[0], initial[0])
         return self._parked[key]
 
@@ -156,13 +111,24 @@ class Routes:
         if found is not None:
             return found
         head = self.stages[order[0]]
-        stages = tuple(head)
-        if len(order) > 1:
-            tail = self.route(order[1:]).stages
-            park = (self.park(order[0]),) if self.holds_after(order[0]) else ()
-            stages = (*head, *park, *tail)
-        fields, initial = self.memo.fields_of(self.world, stages)
-        route = Route(order, stages, fields, initial)
+        if len(order) == 1:
+            fields, initial = _prepend(self.world, head, None)
+            route = Route(order, head, tuple(fields), tuple(initial))
+        else:
+            tail = self.route(order[1:])
+            stages, fields, initial = list(tail.stages), list(tail.fields), list(tail.initial)
+            if self.holds_after(order[0]):
+                parked, init = self._parked_field(order[0], order[1:])
+                stages.insert(0, self.park(order[0]))
+                fields.insert(0, parked)
+                initial.insert(0, init)
+            more, more_init = _prepend(self.world, head, fields[0])
+            route = Route(
+                order,
+                (*head, *stages),
+                (*more, *fields),
+                (*more_init, *initial),
+            )
         self._routes[order] = route
         return route
 
