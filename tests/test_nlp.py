@@ -12,11 +12,22 @@ from emtp_bench.nlp import _without_torch
 
 
 def test_without_torch_hides_torch_only_within_the_block():
-    if "torch" in sys.modules:
-        pytest.skip("PyTorch is imported in this process already")
-    with _without_torch(), pytest.raises(ImportError):
-        import torch  # noqa: F401
-    assert "torch" not in sys.modules
+    # in a fresh process: other tests may have imported PyTorch into this one
+    code = textwrap.dedent(
+        """
+        import sys
+        from emtp_bench.nlp import _without_torch
+        with _without_torch():
+            try:
+                import torch
+                hidden = False
+            except ImportError:
+                hidden = True
+        print(hidden, "torch" in sys.modules)
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "False"]
 
 
 def test_without_torch_leaves_an_imported_torch():
