@@ -12,7 +12,10 @@ share the machine.
 
 Usage (from the repository root): python -m benchmarks.agents
     [--split /tmp/bd/default/test_unseen] [--agents dtd-dta,random] [--every K | --limit K]
-    [--workers N]
+    [--workers N] [--out DIR]
+
+With ``--out DIR`` the submissions are kept there (``DIR/<agent>.jsonl``), e.g. to compare
+their bytes across code changes.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=1, help="every K-th episode by id")
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", default=None, help="keep the submissions in this directory")
     args = parser.parse_args()
     names = [n.strip() for n in args.agents.split(",") if n.strip()]
     start = time.process_time()
@@ -62,7 +66,8 @@ def main() -> None:
             instances_of(context.world)
     warm = time.process_time() - start
     with tempfile.TemporaryDirectory() as tmp:
-        runs = [(name, Path(tmp) / f"{name}.jsonl") for name in names]
+        where = Path(args.out) if args.out else Path(tmp)
+        runs = [(name, where / f"{name}.jsonl") for name in names]
         start = time.process_time()
         children = resource.getrusage(resource.RUSAGE_CHILDREN)
         summaries = runner.run_many(

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 import sim_scenes as sc
 from gymnasium import spaces
+from hypothesis import given
+from hypothesis import strategies as st
 from pettingzoo.test import parallel_api_test
 from pettingzoo.test.render_test import collect_render_results
 from pettingzoo.utils.conversions import aec_to_parallel, parallel_to_aec
@@ -570,3 +572,40 @@ def test_the_examples_of_docs_environment_run(tmp_path_factory, capsys):
         if n == 0:
             printed = capsys.readouterr().out
             assert printed.startswith("step ") and "0 agent_0 at (i=" in printed
+
+
+def test_kept_observation_parts_equal_fresh_ones_along_a_rollout():
+    # masks, visibility and the goal check are kept while the object facts stay the same;
+    # a fresh environment put into the same state must observe exactly the same
+    ep = episode(sc.kitchen(), [(5, 4, 0), (1, 4, 0), (4, 3, 0)], max_steps=300)
+    env = make_env(ep)
+    obs, _ = env.reset()
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        fresh = make_env(ep)
+        fresh.reset()
+        fresh.world_state = env.world_state
+        fresh._results = list(env._results)
+        for idx, name in enumerate(NAMES):
+            if name in obs:
+                again = fresh._observe(idx)
+                for key in ("pose", "visible", "action_mask"):
+                    assert np.array_equal(obs[name][key], again[key]), key
+                    assert obs[name][key].dtype == again[key].dtype
+        assert env._goal_holds() == HEAT_APPLE.holds(env.world, env.world_state)
+        actions = {}
+        for name in env.agents:
+            mask = obs[name]["action_mask"].copy()
+            mask[STOP] = 0
+            actions[name] = int(rng.choice(np.flatnonzero(mask)))
+        obs, *_ = env.step(actions)
+        if not env.agents:
+            obs, _ = env.reset()
+
+
+@given(st.text(max_size=300))
+def test_printable_message_drops_what_the_plain_filter_drops(text):
+    from emtp_bench.sim.env import MESSAGE_CHARSET, MESSAGE_LENGTH, printable_message
+
+    plain = "".join(ch for ch in text if ch in MESSAGE_CHARSET)[:MESSAGE_LENGTH]
+    assert printable_message(text) == plain

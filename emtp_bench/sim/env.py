@@ -34,6 +34,7 @@ from __future__ import annotations
 import json
 import numbers
 import string
+import weakref
 from collections.abc import Mapping
 from typing import Any
 
@@ -46,7 +47,7 @@ from emtp_bench.sim.actions import CLEAN, PICKUP, PROCESSING, PUT, Action
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.observe import visible_mask
 from emtp_bench.sim.picture import rgb_frame, text_grid
-from emtp_bench.sim.state import FLOOR, HELD
+from emtp_bench.sim.state import FLOOR, HELD, AgentState
 from emtp_bench.sim.transition import RESULT_CODES, transition
 from emtp_bench.sim.world import World, moved_anchors
 
@@ -59,6 +60,30 @@ JSON_ESCAPE_FACTOR = 6  # json.dumps writes a control character as \\u00XX
 RENDER_MODES = ("rgb_array", "ansi")
 AGENT_FIELDS = 5  # i, j, heading, held + 1, stopped
 OBJECT_FIELDS = 4  # location, hot, cool, clean
+
+#: world -> for each navigation state, the objects that can be acted on from it at the start
+_REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def reach_of(world: World) -> list[list[int]]:
+    """For each navigation state of ``world``, the objects (ascending) whose starting
+    interaction poses include it; made once per world."""
+    reach = _REACH.get(world)
+    if reach is None:
+        reach = [[] for _ in range(world.n_states)]
+        for k, poses in enumerate(world.poses):
+            for s in poses:
+                reach[s].append(k)
+        _REACH[world] = reach
+    return reach
+
+
+def printable_message(message: Any) -> str:
+    """``message`` as text cut to MESSAGE_LENGTH characters of ``string.printable``."""
+    text = str(message)
+    if text.isascii() and text.isprintable():  # nothing to drop (ASCII 32-126)
+        return text[:MESSAGE_LENGTH]
+    return "".join(ch for ch in text if ch in MESSAGE_CHARSET)[:MESSAGE_LENGTH]
 
 
 class MoveAndMessage(spaces.Dict):
@@ -110,11 +135,10 @@ class EmtpParallelEnv(ParallelEnv):
         self.n_actions = N_NAV + N_INTERACT * self.n_objects
         self.possible_agents = [f"agent_{i}" for i in range(episode.n_agents)]
         self.agents: list[str] = []
-        reach: list[list[int]] = [[] for _ in range(self.world.n_states)]
-        for k, poses in enumerate(self.world.poses):
-            for s in poses:
-                reach[s].append(k)
-        self._reach = reach
+        self._reach = reach_of(self.world)
+        self._facts: tuple | None = None  # the object facts self._derived belongs to
+        self._derived: dict = {}
+        self._goal_memo: tuple | None = None  # (object facts, whether the goal held)
         obs = {
             "pose": spaces.Box(-POSE_BOUND, POSE_BOUND, shape=(3,), dtype=np.int64),
             "held": spaces.Discrete(self.n_objects + 1),
@@ -168,11 +192,38 @@ class EmtpParallelEnv(ParallelEnv):
             raise EmtpError(f"{agent}: 'message' must be a string, got {type(message).__name__}")
         return move, message or None
 
+    def _derived_now(self) -> dict:
+        """A cache of what the observations derive from the object facts (parents, holders,
+        put steps) at a pose, kept while the state holds the same fact tuples (a step with
+        no successful interaction keeps them); a fresh one for states with list facts."""
+        s = self.world_state
+        facts = (s.parent, s.held_by, s.put_step)
+        if not all(type(f) is tuple for f in facts):
+            self._facts = None
+            return {}
+        known = self._facts
+        if known is None or any(f is not g for f, g in zip(facts, known, strict=True)):
+            self._facts = facts
+            self._derived = {}
+        return self._derived
+
     def _mask(self, agent: int) -> np.ndarray:
+        """int8 ``(n_actions,)``: 1 where agent ``agent``'s move can succeed now."""
+        a = self.world_state.agents[agent]
+        derived = self._derived_now()
+        key = ("mask", a.pose, a.held)
+        mask = derived.get(key)
+        if mask is None:
+            mask = self._mask_of(a.pose, a.held)
+            derived[key] = mask
+        return mask.copy()
+
+    def _mask_of(self, pose: int, held: int) -> np.ndarray:
+        """The action mask of an agent at ``pose`` holding ``held`` (-1 nothing) now."""
         mask = np.zeros(self.n_actions, dtype=np.int8)
         mask[:N_NAV] = 1
         state = self.world_state
-        a = state.agents[agent]
+        a = AgentState(pose, held, False)
         world = self.world
         for k in self._in_reach(a.pose):
             if a.held < 0:
@@ -199,15 +250,26 @@ class EmtpParallelEnv(ParallelEnv):
         out.extend(k for k, a in moved.items() if a is not None and pose in poses[a])
         return out
 
+    def _visible(self, agent: int) -> np.ndarray:
+        """int8 ``(n_objects,)``: the instances agent ``agent`` observes now."""
+        pose = self.world_state.agents[agent].pose
+        derived = self._derived_now()
+        key = ("visible", pose)
+        visible = derived.get(key)
+        if visible is None:
+            visible = visible_mask(self.world, self.world_state, agent).astype(np.int8)
+            derived[key] = visible
+        return visible.copy()
+
     def _observe(self, agent: int) -> dict[str, Any]:
         a = self.world_state.agents[agent]
-        i, j, heading = self.world.grid.decode(a.pose)
+        i, j, heading = self.world.decode(a.pose)
         result = self._results[agent]
         obs = {
             "pose": np.array([i, j, heading], dtype=np.int64),
             "held": 0 if a.held < 0 else a.held + 1,
             "last_result": 0 if result is None else RESULT_CODES.index(result) + 1,
-            "visible": visible_mask(self.world, self.world_state, agent).astype(np.int8),
+            "visible": self._visible(agent),
             "action_mask": self._mask(agent),
         }
         if self.communication:
@@ -233,9 +295,7 @@ class EmtpParallelEnv(ParallelEnv):
     def _outbox(self, messages: Mapping[str, str | None]) -> dict[str, str]:
         """Messages of acting agents, cut to MESSAGE_LENGTH printable characters."""
         return {
-            name: "".join(ch for ch in str(m) if ch in MESSAGE_CHARSET)[:MESSAGE_LENGTH]
-            for name, m in messages.items()
-            if name in self.agents and m
+            name: printable_message(m) for name, m in messages.items() if name in self.agents and m
         }
 
     def _moves_and_messages(
@@ -282,10 +342,23 @@ class EmtpParallelEnv(ParallelEnv):
         ]
         self.world_state, info = transition(self.world, self.world_state, joint)
         self._results = list(info.results)
-        done = self.episode.goal is not None and self.episode.goal.holds(
-            self.world, self.world_state
-        )
-        return self._finish_step(outbox, done)
+        return self._finish_step(outbox, self._goal_holds())
+
+    def _goal_holds(self) -> bool:
+        """Whether the episode's goal holds now (never without a goal). The goal reads only
+        the object facts, so the answer is kept while the state holds the same fact tuples."""
+        goal = self.episode.goal
+        if goal is None:
+            return False
+        s = self.world_state
+        facts = (s.parent, s.flag_step, s.flag_source, s.put_step)
+        memo = self._goal_memo
+        if memo is not None and all(f is g for f, g in zip(facts, memo[0], strict=True)):
+            return memo[1]
+        done = goal.holds(self.world, s)
+        if all(type(f) is tuple for f in facts):
+            self._goal_memo = (facts, done)
+        return done
 
     # global state and pictures --------------------------------------------------------------
     def _state_space(self) -> spaces.Box:
