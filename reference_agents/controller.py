@@ -167,9 +167,9 @@ class AgentController:
     # ------------------------------------------------------------------------------------
     def act(self, obs: dict[str, Any], step: int) -> tuple[int, str | None]:
         """The action index for this step and the message to send (None without comm)."""
-        grid = self.prior.grid
-        i, j, heading = (int(v) for v in obs["pose"])
-        state = grid.state(i, j, heading)
+        pose = obs["pose"]
+        i, j, heading = pose.tolist() if isinstance(pose, np.ndarray) else (int(v) for v in pose)
+        state = self.world.state_of(i, j, heading)
         held = int(obs["held"]) - 1
         code = int(obs["last_result"])
         result = RESULT_CODES[code - 1] if code > 0 else None

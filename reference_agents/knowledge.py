@@ -49,6 +49,7 @@ class Knowledge:
         starts = [int(s) for s in starts]
         n = len(starts)
         self.explored = np.zeros(prior.n_footprint, dtype=bool)
+        self._explored_bits = 0  # self.explored as an integer (bit f: footprint cell f)
         self.seen: dict[int, int] = {}  # instance -> step first seen
         self.seen_types: dict[str, list[int]] = {}
         self.gone: set[int] = set()  # not where it was believed to be, place unknown
@@ -99,9 +100,10 @@ class Knowledge:
         if state in self._looked:
             return
         self._looked.add(state)
-        idx = self.prior.seen_from(state)
-        if idx.size and not self.explored[idx].all():
-            self.explored[idx] = True
+        row = self.prior.seen_bits(state)
+        if row & ~self._explored_bits:  # a cell not explored yet
+            self._explored_bits |= row
+            self.explored[self.prior.seen_from(state)] = True
             self._unexplored = None
 
     def see(self, k: int, step: int) -> bool:

@@ -132,6 +132,7 @@ class MapPrior:
     fields: FieldCache
     _front: dict = dataclass_field(default_factory=dict, repr=False)  # goal bytes -> field
     _components: dict = dataclass_field(default_factory=dict, repr=False)  # blocked -> components
+    _seen_bits: dict = dataclass_field(default_factory=dict, repr=False)  # state -> view bits
 
     @property
     def n_cells(self) -> int:
@@ -173,6 +174,17 @@ class MapPrior:
         """Footprint indices observed from pose ``state``."""
         lo, hi = self.view.indptr[state], self.view.indptr[state + 1]
         return self.view.indices[lo:hi]
+
+    def seen_bits(self, state: int) -> int:
+        """:meth:`seen_from` as an integer whose bit ``f`` is set for footprint cell ``f``
+        (remembered per pose)."""
+        bits = self._seen_bits.get(state)
+        if bits is None:
+            row = np.zeros(self.n_footprint, dtype=bool)
+            row[self.seen_from(state)] = True
+            bits = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
+            self._seen_bits[state] = bits
+        return bits
 
 
 def build_prior(grid: NavGrid, footprint: np.ndarray) -> MapPrior:

@@ -222,6 +222,12 @@ class World:
         return i, j, (state & 3) * 90
 
     def state_of(self, i: int, j: int, heading: int) -> int:
+        """State id of cell ``(i, j)`` facing ``heading`` degrees (as ``grid.state``)."""
+        if type(i) is int and type(j) is int and type(heading) is int:
+            cell = self._cell_of.get((i, j))
+            h = _HEADING_INDEX.get(heading)
+            if cell is not None and h is not None:
+                return cell * 4 + h
         return self.grid.state(i, j, heading)
 
     def initial_state(self, starts: Sequence[tuple[int, int, int]]) -> WorldState:
