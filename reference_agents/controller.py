@@ -45,7 +45,7 @@ import numpy as np
 from emtp_bench.sim.actions import MOVE_AHEAD, PICKUP, PUT, STOP, WAIT, Action
 from emtp_bench.sim.transition import RESULT_CODES
 from reference_agents.allocation import Allocator, chain_receptacles, chain_stages, open_jobs
-from reference_agents.costs import ChainCosts, StageFields, drop_pool, usable_of
+from reference_agents.costs import ChainCosts, StageFields, drop_pool, goal_states, usable_of
 from reference_agents.decomposition import (
     ACT,
     DONE,
@@ -381,11 +381,7 @@ class AgentController:
         if not pool:
             return None
         mask = obs["action_mask"]
-        here = []
-        for x in pool:
-            poses = k.location(x)
-            if poses.size and state in set(poses.tolist()):
-                here.append(x)
+        here = [x for x in pool if k.acts_from(x, state)]
         if here and rest and self.fields is not None:
             whole = self.fields.chain((self._goals(pool), *rest))
             if int(whole[state]) < int(self.fields.initial((self._goals(pool), *rest))[state]):
@@ -406,6 +402,4 @@ class AgentController:
         return self.motion.navigate(goals, state, step, rest)
 
     def _goals(self, pool: list[int]) -> np.ndarray:
-        goals = [self.private.location(x) for x in pool]
-        goals = [g for g in goals if g.size]
-        return np.unique(np.concatenate(goals)) if goals else np.zeros(0, dtype=np.int64)
+        return goal_states(self.private, pool)

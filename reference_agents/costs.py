@@ -136,7 +136,19 @@ def drop_pool(knowledge: Knowledge, otype: str) -> list[int]:
 
 
 def goal_states(knowledge: Knowledge, pool: Sequence[int]) -> np.ndarray:
-    """The interaction poses of ``pool``'s instances where they are believed to be."""
+    """The interaction poses of ``pool``'s instances where they are believed to be (sorted
+    state ids; kept in the knowledge's memo until it changes, so callers must not modify
+    the array)."""
+    memo = knowledge.memo()
+    key = ("goal_states", tuple(pool))
+    found = memo.get(key)
+    if found is None:
+        found = _goal_states(knowledge, pool)
+        memo[key] = found
+    return found
+
+
+def _goal_states(knowledge: Knowledge, pool: Sequence[int]) -> np.ndarray:
     poses = [knowledge.location(k) for k in pool]
     poses = [p for p in poses if p.size]
     return np.unique(np.concatenate(poses)) if poses else np.zeros(0, dtype=np.int64)

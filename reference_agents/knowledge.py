@@ -195,6 +195,17 @@ class Knowledge:
             return self.table.poses[k]
         return _EMPTY
 
+    def acts_from(self, k: int, state: int) -> bool:
+        """Whether ``state`` is one of :meth:`location`'s poses of ``k``."""
+        for _ in range(MAX_DEPTH):
+            if k in self.holder or k in self.gone:
+                return False
+            if k in self.placed:
+                k = self.placed[k][0]
+                continue
+            return state in self.table.pose_sets[k]
+        return False
+
     def anchor(self, k: int) -> int:
         """The static instance where ``k`` is believed to rest (``k`` if never moved)."""
         for _ in range(MAX_DEPTH):

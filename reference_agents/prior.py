@@ -244,6 +244,7 @@ class InstanceTable:
         self.receptacle = world.receptacle
         self.poses: list[np.ndarray] = [np.array(sorted(p), dtype=np.int64) for p in world.poses]
         self.cells: list[np.ndarray] = [np.unique(p >> 2) for p in self.poses]
+        self.pose_sets: list[frozenset[int]] = [frozenset(p.tolist()) for p in self.poses]
         self.between: dict[tuple[int, int], float] = {}  # cached instance-to-instance moves
         self.by_type: dict[str, list[int]] = {}
         for k, t in enumerate(self.types):

@@ -63,6 +63,24 @@ OBJECT_FIELDS = 4  # location, hot, cool, clean
 
 #: world -> for each navigation state, the objects that can be acted on from it at the start
 _REACH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: world -> {object facts: what observations derive from them per pose}, shared by the
+#: environments of a world (every episode of it starts from the same facts)
+_DERIVED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+DERIVED_KEPT = 16  # object facts remembered per world (then it starts again)
+
+
+def derived_of(world: World, facts: tuple) -> dict:
+    """The shared cache of observation parts for ``world`` in the object ``facts``
+    (parents, holders, put steps)."""
+    known = _DERIVED.get(world)
+    if known is None:
+        known = _DERIVED[world] = {}
+    derived = known.get(facts)
+    if derived is None:
+        if len(known) >= DERIVED_KEPT:
+            known.clear()
+        derived = known[facts] = {}
+    return derived
 
 
 def reach_of(world: World) -> list[list[int]]:
@@ -194,8 +212,9 @@ class EmtpParallelEnv(ParallelEnv):
 
     def _derived_now(self) -> dict:
         """A cache of what the observations derive from the object facts (parents, holders,
-        put steps) at a pose, kept while the state holds the same fact tuples (a step with
-        no successful interaction keeps them); a fresh one for states with list facts."""
+        put steps) at a pose, shared by the environments of the world and looked up again
+        only when the state holds other fact tuples (a step with no successful interaction
+        keeps them); a fresh one for states with list facts."""
         s = self.world_state
         facts = (s.parent, s.held_by, s.put_step)
         if not all(type(f) is tuple for f in facts):
@@ -204,14 +223,14 @@ class EmtpParallelEnv(ParallelEnv):
         known = self._facts
         if known is None or any(f is not g for f, g in zip(facts, known, strict=True)):
             self._facts = facts
-            self._derived = {}
+            self._derived = derived_of(self.world, facts)
         return self._derived
 
     def _mask(self, agent: int) -> np.ndarray:
         """int8 ``(n_actions,)``: 1 where agent ``agent``'s move can succeed now."""
         a = self.world_state.agents[agent]
         derived = self._derived_now()
-        key = ("mask", a.pose, a.held)
+        key = ("mask", self.n_actions, a.pose, a.held)
         mask = derived.get(key)
         if mask is None:
             mask = self._mask_of(a.pose, a.held)
