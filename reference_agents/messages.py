@@ -43,7 +43,27 @@ class Outbox:
         self.gone: deque[int] = deque()
 
     def pack(self, base: dict[str, Any]) -> tuple[str, dict[str, Any]]:
-        """The message text and the body it carries (what receivers will apply)."""
+        """The message text and the body it carries (what receivers will apply): each
+        queue in turn gives the items that keep the text within MESSAGE_LIMIT characters
+        (the lengths are added up as the compact JSON writes them, ``,"k":[a,b]``)."""
+        body = dict(base)
+        size = len(_dump(body))
+        for key, queue in (("e", self.events), ("g", self.gone), ("s", self.seen)):
+            items: list = []
+            grown = size + (5 if body else 4) + 1  # ',"k":' (no comma if empty) and '['
+            while queue:
+                # ']' closes the list; a comma goes before every item but the first
+                if grown + (1 if items else 0) + _length(queue[0]) + 1 > MESSAGE_LIMIT:
+                    break
+                grown += (1 if items else 0) + _length(queue[0])
+                items.append(queue.popleft())
+            if items:
+                body[key] = items
+                size = grown + 1
+        return _dump(body), body
+
+    def pack_reference(self, base: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+        """:meth:`pack` by dumping every trial body (its plain definition)."""
         body = dict(base)
         for key, queue in (("e", self.events), ("g", self.gone), ("s", self.seen)):
             items: list = []
@@ -56,6 +76,15 @@ class Outbox:
             if items:
                 body[key] = items
         return _dump(body), body
+
+
+def _length(item: Any) -> int:
+    """Characters of ``item`` in compact JSON (an int or a list of ints without dumping)."""
+    if type(item) is int:
+        return len(str(item))
+    if type(item) is list and all(type(v) is int for v in item):
+        return 1 + sum(len(str(v)) + 1 for v in item) if item else 2
+    return len(_dump(item))
 
 
 _DECODED: dict[str, dict[str, Any] | None] = {}

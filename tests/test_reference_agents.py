@@ -11,6 +11,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import load_recipe
@@ -192,6 +194,34 @@ def test_messages_stay_within_the_limit() -> None:
         assert json.loads(text) == body
         sent += body.get("s", [])
     assert sent == list(range(100, 400))
+
+
+ints = st.integers(min_value=-1, max_value=10**6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    events=st.lists(st.lists(ints, min_size=3, max_size=3), max_size=30),
+    gone=st.lists(ints, max_size=60),
+    seen=st.lists(ints, max_size=120),
+    base=st.dictionaries(st.sampled_from("pnwhxz"), ints, max_size=6),
+    job=st.one_of(st.none(), st.text("cpr0123456789", max_size=4)),
+)
+def test_pack_fills_messages_as_its_plain_definition(events, gone, seen, base, job) -> None:
+    if job is not None:
+        base = {**base, "j": job}
+    fast, plain = Outbox(), Outbox()
+    for box in (fast, plain):
+        box.events.extend([list(e) for e in events])
+        box.gone.extend(gone)
+        box.seen.extend(seen)
+    for _ in range(4):
+        assert fast.pack(base) == plain.pack_reference(base)
+        assert (list(fast.events), list(fast.gone), list(fast.seen)) == (
+            list(plain.events),
+            list(plain.gone),
+            list(plain.seen),
+        )
 
 
 @pytest.mark.parametrize(

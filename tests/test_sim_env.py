@@ -609,3 +609,17 @@ def test_printable_message_drops_what_the_plain_filter_drops(text):
 
     plain = "".join(ch for ch in text if ch in MESSAGE_CHARSET)[:MESSAGE_LENGTH]
     assert printable_message(text) == plain
+
+
+@given(
+    st.dictionaries(
+        st.sampled_from(NAMES), st.text(string.printable, min_size=1, max_size=40), max_size=3
+    ),
+    st.sampled_from(NAMES),
+)
+def test_inbox_text_is_the_json_of_the_others_messages(inbox, name):
+    env = make_env(kitchen_episode(), communication=True)
+    env.reset()
+    env._inbox = inbox
+    others = {n: m for n, m in inbox.items() if n != name}
+    assert env._messages_for(name) == json.dumps(others, ensure_ascii=True, sort_keys=True)

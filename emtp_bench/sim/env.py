@@ -157,6 +157,7 @@ class EmtpParallelEnv(ParallelEnv):
         self._facts: tuple | None = None  # the object facts self._derived belongs to
         self._derived: dict = {}
         self._goal_memo: tuple | None = None  # (object facts, whether the goal held)
+        self._inbox_entries: tuple | None = None  # (inbox, its encoded entries)
         obs = {
             "pose": spaces.Box(-POSE_BOUND, POSE_BOUND, shape=(3,), dtype=np.int64),
             "held": spaces.Discrete(self.n_objects + 1),
@@ -292,13 +293,18 @@ class EmtpParallelEnv(ParallelEnv):
             "action_mask": self._mask(agent),
         }
         if self.communication:
-            inbox = {
-                name: msg
-                for name, msg in self._inbox.items()
-                if name != self.possible_agents[agent]
-            }
-            obs["messages"] = json.dumps(inbox, ensure_ascii=True, sort_keys=True)
+            obs["messages"] = self._messages_for(self.possible_agents[agent])
         return obs
+
+    def _messages_for(self, name: str) -> str:
+        """The inbox without ``name``'s own message as ``json.dumps(..., ensure_ascii=True,
+        sort_keys=True)`` writes it, from entries encoded once per inbox."""
+        inbox = self._inbox
+        known = self._inbox_entries
+        if known is None or known[0] is not inbox:
+            entries = [(n, f"{json.dumps(n)}: {json.dumps(m)}") for n, m in sorted(inbox.items())]
+            known = self._inbox_entries = (inbox, entries)
+        return "{" + ", ".join(text for n, text in known[1] if n != name) + "}"
 
     # PettingZoo API -------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
