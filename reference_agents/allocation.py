@@ -43,7 +43,14 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from emtp_bench.sim.actions import PUT
-from reference_agents.costs import ChainCosts, StageFields, drop_pool, goal_states, usable_of
+from reference_agents.costs import (
+    ChainCosts,
+    StageFields,
+    chain_costs,
+    drop_pool,
+    goal_states,
+    usable_of,
+)
 from reference_agents.decomposition import (
     ACT,
     DONE,
@@ -185,7 +192,7 @@ def cost_matrix(
         slot = task.slot_of(c)
         if slot not in chains:
             receptacles = chain_receptacles(task, slots, c)
-            chains[slot] = ChainCosts(task, knowledge, receptacles, slot=slot)
+            chains[slot] = chain_costs(task, knowledge, receptacles, slot=slot)
         return chains[slot]
 
     costs = np.zeros((len(agents), len(jobs)), dtype=np.float64)

@@ -45,7 +45,13 @@ import numpy as np
 from emtp_bench.sim.actions import MOVE_AHEAD, PICKUP, PUT, STOP, WAIT, Action
 from emtp_bench.sim.transition import RESULT_CODES
 from reference_agents.allocation import Allocator, chain_receptacles, chain_stages, open_jobs
-from reference_agents.costs import ChainCosts, StageFields, drop_pool, goal_states, usable_of
+from reference_agents.costs import (
+    StageFields,
+    chain_costs,
+    drop_pool,
+    goal_states,
+    usable_of,
+)
 from reference_agents.decomposition import (
     ACT,
     DONE,
@@ -298,7 +304,7 @@ class AgentController:
         k = self.private
         if self.fields is not None:
             return self._oracle_chain(c, st, receptacles, obs, state, held, step)
-        costs = ChainCosts(self.task, k, receptacles, slot=self.task.slot_of(c))
+        costs = chain_costs(self.task, k, receptacles, slot=self.task.slot_of(c))
         drow = self.prior.dist[state >> 2]
         if st.stage == PICK or st.holder != self.i:  # a pick, or a race for a second instance
             if held >= 0:

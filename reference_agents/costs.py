@@ -111,6 +111,20 @@ class ChainCosts:
         return best, choice
 
 
+def chain_costs(
+    task: TaskModel, knowledge: Knowledge, receptacles: tuple[str, ...], slot: int = 0
+) -> ChainCosts:
+    """The :class:`ChainCosts` of a chain, kept in the knowledge's memo until it changes
+    (its pools and remembered costs follow from what the knowledge holds then)."""
+    memo = knowledge.memo()
+    key = ("chain_costs", task, receptacles, slot)
+    found = memo.get(key)
+    if found is None:
+        found = ChainCosts(task, knowledge, receptacles, slot=slot)
+        memo[key] = found
+    return found
+
+
 def usable_of(
     knowledge: Knowledge, rtypes: Sequence[str], code: int, held_type: str | None
 ) -> list[int]:

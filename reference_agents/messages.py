@@ -47,7 +47,8 @@ class Outbox:
         queue in turn gives the items that keep the text within MESSAGE_LIMIT characters
         (the lengths are added up as the compact JSON writes them, ``,"k":[a,b]``)."""
         body = dict(base)
-        size = len(_dump(body))
+        text = _dump(body)
+        size = len(text)
         for key, queue in (("e", self.events), ("g", self.gone), ("s", self.seen)):
             items: list = []
             grown = size + (5 if body else 4) + 1  # ',"k":' (no comma if empty) and '['
@@ -58,9 +59,12 @@ class Outbox:
                 grown += (1 if items else 0) + _length(queue[0])
                 items.append(queue.popleft())
             if items:
+                # the compact JSON of the body with the list appended as its last key
+                entry = f'"{key}":{_dump(items)}'
+                text = text[:-1] + ("," if body else "") + entry + "}"
                 body[key] = items
                 size = grown + 1
-        return _dump(body), body
+        return text, body
 
     def pack_reference(self, base: dict[str, Any]) -> tuple[str, dict[str, Any]]:
         """:meth:`pack` by dumping every trial body (its plain definition)."""

@@ -23,6 +23,7 @@ from emtp_bench.sim import picture
 from emtp_bench.sim.actions import Action
 from emtp_bench.sim.episode import EpisodeSpec
 from emtp_bench.sim.goals import Clause, Goal
+from emtp_bench.sim.observe import visible_mask
 from emtp_bench.sim.transition import RESULT_CODES, transition
 
 HEAT_APPLE = Goal((Clause(0, "processed", "Apple", ("Microwave",), "heat"),))
@@ -592,6 +593,8 @@ def test_kept_observation_parts_equal_fresh_ones_along_a_rollout():
                 for key in ("pose", "visible", "action_mask"):
                     assert np.array_equal(obs[name][key], again[key]), key
                     assert obs[name][key].dtype == again[key].dtype
+                plain = visible_mask(env.world, env.world_state, idx).astype(np.int8)
+                assert np.array_equal(obs[name]["visible"], plain)
         assert env._goal_holds() == HEAT_APPLE.holds(env.world, env.world_state)
         actions = {}
         for name in env.agents:

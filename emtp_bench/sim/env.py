@@ -45,7 +45,6 @@ from pettingzoo import ParallelEnv
 from emtp_bench.errors import EmtpError, UnknownNameError
 from emtp_bench.sim.actions import CLEAN, PICKUP, PROCESSING, PUT, Action
 from emtp_bench.sim.episode import EpisodeSpec
-from emtp_bench.sim.observe import visible_mask
 from emtp_bench.sim.picture import rgb_frame, text_grid
 from emtp_bench.sim.state import FLOOR, HELD, AgentState
 from emtp_bench.sim.transition import RESULT_CODES, transition
@@ -217,15 +216,37 @@ class EmtpParallelEnv(ParallelEnv):
         only when the state holds other fact tuples (a step with no successful interaction
         keeps them); a fresh one for states with list facts."""
         s = self.world_state
+        known = self._facts
+        if (
+            known is not None
+            and s.parent is known[0]
+            and s.held_by is known[1]
+            and s.put_step is known[2]
+        ):
+            return self._derived
         facts = (s.parent, s.held_by, s.put_step)
         if not all(type(f) is tuple for f in facts):
             self._facts = None
             return {}
-        known = self._facts
-        if known is None or any(f is not g for f, g in zip(facts, known, strict=True)):
-            self._facts = facts
-            self._derived = derived_of(self.world, facts)
+        self._facts = facts
+        self._derived = derived_of(self.world, facts)
         return self._derived
+
+    def _moved_now(self, derived: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(carried objects, other displaced objects, the anchors of those) now, as index
+        arrays kept in ``derived``."""
+        moved = derived.get("moved")
+        if moved is None:
+            anchors = moved_anchors(self.world_state)
+            carried = [k for k, a in anchors.items() if a is None]
+            placed = [k for k, a in anchors.items() if a is not None]
+            moved = (
+                np.array(carried, dtype=np.int64),
+                np.array(placed, dtype=np.int64),
+                np.array([anchors[k] for k in placed], dtype=np.int64),
+            )
+            derived["moved"] = moved
+        return moved
 
     def _mask(self, agent: int) -> np.ndarray:
         """int8 ``(n_actions,)``: 1 where agent ``agent``'s move can succeed now."""
@@ -277,7 +298,12 @@ class EmtpParallelEnv(ParallelEnv):
         key = ("visible", pose)
         visible = derived.get(key)
         if visible is None:
-            visible = visible_mask(self.world, self.world_state, agent).astype(np.int8)
+            # visible_mask(...).astype(np.int8), on index arrays of the displaced objects
+            row = self.world.visibility[pose]
+            visible = row.astype(np.int8)
+            carried, placed, anchors = self._moved_now(derived)
+            visible[carried] = 0
+            visible[placed] = row[anchors]
             derived[key] = visible
         return visible.copy()
 
