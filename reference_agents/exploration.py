@@ -55,18 +55,16 @@ class Explorer:
 
     def gain(self, target: int) -> int:
         """Unobserved cells that ``target`` (a state id) shows."""
-        idx = self.prior.seen_from(target)
-        k = self.private
-        return int(np.count_nonzero(self.prior.observable[idx] & ~k.explored[idx]))
+        bits = self.prior.seen_bits(target) & self.prior.observable_bits
+        return (bits & ~self.private.explored_bits).bit_count()
 
     def choose_target(self, state: int, step: int) -> None:
         k = self.private
         prior = self.prior
-        unexplored = (prior.observable & ~k.explored).astype(np.float32)
-        if not unexplored.any():
+        if not k.unexplored_count():
             self.target = -1
             return
-        gains = prior.view @ unexplored
+        gains = k.view_gains()
         dist = np.repeat(prior.dist[state >> 2], 4).astype(np.float64)
         score = gains / (dist + 3.0)
         score[dist >= FAR] = 0.0

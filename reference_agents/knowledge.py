@@ -49,7 +49,9 @@ class Knowledge:
         starts = [int(s) for s in starts]
         n = len(starts)
         self.explored = np.zeros(prior.n_footprint, dtype=bool)
-        self._explored_bits = 0  # self.explored as an integer (bit f: footprint cell f)
+        self.explored_bits = 0  # self.explored as an integer (bit f: footprint cell f)
+        self._gains: np.ndarray | None = None  # view_gains() as of _gains_explored
+        self._gains_explored: np.ndarray | None = None
         self.seen: dict[int, int] = {}  # instance -> step first seen
         self.seen_types: dict[str, list[int]] = {}
         self.gone: set[int] = set()  # not where it was believed to be, place unknown
@@ -101,8 +103,8 @@ class Knowledge:
             return
         self._looked.add(state)
         row = self.prior.seen_bits(state)
-        if row & ~self._explored_bits:  # a cell not explored yet
-            self._explored_bits |= row
+        if row & ~self.explored_bits:  # a cell not explored yet
+            self.explored_bits |= row
             self.explored[self.prior.seen_from(state)] = True
             self._unexplored = None
 
@@ -175,6 +177,27 @@ class Knowledge:
         if self._unexplored is None:
             self._unexplored = int(np.count_nonzero(self.prior.observable & ~self.explored))
         return self._unexplored
+
+    def view_gains(self) -> np.ndarray:
+        """Per pose, the observable cells it shows that are not explored yet, as
+        ``prior.view @ (observable & ~explored)`` in float32 gives them (exact counts):
+        computed once, then lowered by the poses that see each cell explored since."""
+        prior = self.prior
+        viewers = prior.viewers
+        if self._gains is None or viewers is None:
+            unexplored = (prior.observable & ~self.explored).astype(np.float32)
+            gains = prior.view @ unexplored
+            if viewers is None:
+                return gains
+            self._gains = gains.astype(np.int64)
+        else:
+            new = np.flatnonzero(self.explored & ~self._gains_explored & prior.observable)
+            if new.size:
+                lo, hi = viewers.indptr[new], viewers.indptr[new + 1]
+                rows = np.concatenate([viewers.indices[a:b] for a, b in zip(lo, hi, strict=True)])
+                self._gains -= np.bincount(rows, minlength=len(self._gains))
+        self._gains_explored = self.explored.copy()
+        return self._gains.astype(np.float32)
 
     def map_explored(self) -> bool:
         return self.unexplored_count() <= EXPLORED_CELLS_LEFT

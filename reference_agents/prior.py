@@ -175,6 +175,26 @@ class MapPrior:
         lo, hi = self.view.indptr[state], self.view.indptr[state + 1]
         return self.view.indices[lo:hi]
 
+    @property
+    def observable_bits(self) -> int:
+        """:attr:`observable` as an integer (bit ``f``: footprint cell ``f``)."""
+        bits = self._seen_bits.get("observable")
+        if bits is None:
+            bits = int.from_bytes(
+                np.packbits(self.observable, bitorder="little").tobytes(), "little"
+            )
+            self._seen_bits["observable"] = bits
+        return bits
+
+    @property
+    def viewers(self) -> sparse.csc_matrix | None:
+        """:attr:`view` by columns (the poses that see each footprint cell), or None when
+        its entries are not all one (then gains are not counts)."""
+        if "viewers" not in self._seen_bits:
+            csc = self.view.tocsc()
+            self._seen_bits["viewers"] = csc if bool(np.all(csc.data == 1.0)) else None
+        return self._seen_bits["viewers"]
+
     def seen_bits(self, state: int) -> int:
         """:meth:`seen_from` as an integer whose bit ``f`` is set for footprint cell ``f``
         (remembered per pose)."""

@@ -343,3 +343,29 @@ def test_orderings_count_holds_ties_and_failures_per_cell() -> None:
     table = orderings_table(results)
     assert "| DTD over FTD | 1 / 1 / 1 | 1 / 1 / 1 | dtd-dta vs ftd-dta hard/I (-100.0" in table
     assert "FTA over Init" not in table
+
+
+def test_gains_kept_up_to_date_equal_the_plain_counts() -> None:
+    import numpy as np
+    import sim_scenes as sc
+
+    from emtp_bench.sim.world import World
+    from reference_agents.exploration import Explorer
+    from reference_agents.knowledge import Knowledge
+    from reference_agents.prior import instances_of, prior_of
+
+    world = World(sc.house(), sc.KITCHEN_RULES)
+    prior = prior_of(world)
+    knowledge = Knowledge(prior, instances_of(world), [0])
+    explorer = Explorer(0, prior, knowledge, False, None)
+    rng = np.random.default_rng(5)
+    for state in rng.permutation(prior.grid.n_states)[:60].tolist():
+        knowledge.look(state)
+        unexplored = (prior.observable & ~knowledge.explored).astype(np.float32)
+        plain = prior.view @ unexplored
+        kept = knowledge.view_gains()
+        assert kept.dtype == plain.dtype and np.array_equal(kept, plain)
+        for target in rng.integers(0, prior.grid.n_states, 5).tolist():
+            idx = prior.seen_from(target)
+            count = int(np.count_nonzero(prior.observable[idx] & ~knowledge.explored[idx]))
+            assert explorer.gain(target) == count
