@@ -194,7 +194,9 @@ class Knowledge:
             new = np.flatnonzero(self.explored & ~self._gains_explored & prior.observable)
             if new.size:
                 lo, hi = viewers.indptr[new], viewers.indptr[new + 1]
-                rows = np.concatenate([viewers.indices[a:b] for a, b in zip(lo, hi, strict=True)])
+                lengths = hi - lo
+                starts = np.repeat(lo - (np.cumsum(lengths) - lengths), lengths)
+                rows = viewers.indices[starts + np.arange(int(lengths.sum()))]
                 self._gains -= np.bincount(rows, minlength=len(self._gains))
         self._gains_explored = self.explored.copy()
         return self._gains.astype(np.float32)

@@ -26,6 +26,7 @@ BUMP_MEMORY = 30
 LOOKAHEAD = 4  # actions of the path checked against teammates' cells
 DETOUR_SLACK = 12  # longest detour (extra actions) taken instead of waiting
 STUCK_STEPS = 3
+_AHEAD, _LEFT, _RIGHT = Action(MOVE_AHEAD), Action(ROTATE_LEFT), Action(ROTATE_RIGHT)
 
 
 def priority(job: str | None, held: int) -> int:
@@ -190,11 +191,13 @@ class Motion:
         return False
 
     def descend(self, field: np.ndarray, state: int, d: int) -> Action | None:
+        """The first of MoveAhead, RotateLeft, RotateRight that lowers ``field`` from
+        ``d`` at ``state`` by one (None if none does)."""
         w = self.world
-        for code, table in ((MOVE_AHEAD, w.ahead), (ROTATE_LEFT, w.left), (ROTATE_RIGHT, w.right)):
+        for action, table in ((_AHEAD, w.ahead), (_LEFT, w.left), (_RIGHT, w.right)):
             t = table[state]
             if t >= 0 and int(field[t]) == d - 1:
-                return Action(code)
+                return action
         return None
 
     def unstick(self, state: int, blocked: set[int]) -> Action:
