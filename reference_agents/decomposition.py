@@ -28,7 +28,7 @@ now; :meth:`TaskModel.slot_of` maps a chain to its slot.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from emtp_bench.kb.store import KnowledgeBase
 from emtp_bench.sim.actions import CLEAN, COOL, HEAT, PICKUP, PUT
@@ -83,6 +83,18 @@ class TaskModel:
         if not self.objects:
             return None
         return self.objects[slot] if self.tidy else self.objects[0]
+
+    def __hash__(self) -> int:
+        """The hash of the fields, computed once (memo keys hash the task every step);
+        not pickled, as string hashes differ between processes."""
+        found = self.__dict__.get("_hash")
+        if found is None:
+            found = hash(tuple(getattr(self, f.name) for f in fields(self)))
+            object.__setattr__(self, "_hash", found)
+        return found
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_hash"}
 
 
 def candidate_ranking(

@@ -13,13 +13,26 @@ from emtp_bench.sim.env import EmtpParallelEnv
 RESERVED_KEYS = ("episode_id", "actions")
 
 
-def action_row(env: EmtpParallelEnv, actions: dict[str, int]) -> list[str | None]:
-    """The submission row of one step: each agent's action text, ``None`` once stopped."""
+def action_row(
+    env: EmtpParallelEnv, actions: dict[str, int], texts: dict[int, str] | None = None
+) -> list[str | None]:
+    """The submission row of one step: each agent's action text, ``None`` once stopped
+    (``texts`` remembers the text of each move index across the steps of a rollout)."""
     object_ids = env.world.object_ids
-    return [
-        env.decode_action(actions[name]).text(object_ids) if name in env.agents else None
-        for name in env.possible_agents
-    ]
+    texts = {} if texts is None else texts
+    row: list[str | None] = []
+    for name in env.possible_agents:
+        if name not in env.agents:
+            row.append(None)
+            continue
+        move = actions[name]
+        text = texts.get(move) if type(move) is int else None
+        if text is None:
+            text = env.decode_action(move).text(object_ids)
+            if type(move) is int:
+                texts[move] = text
+        row.append(text)
+    return row
 
 
 def episode_line(episode_id: str, rows: list[list[str | None]], policy: Policy) -> dict[str, Any]:
@@ -44,9 +57,10 @@ def run_episode(context: EpisodeContext, policy: Policy) -> dict[str, Any]:
     observations, _ = env.reset()
     policy.reset(context, env)
     rows: list[list[str | None]] = []
+    texts: dict[int, str] = {}
     while env.agents:
         actions, messages = policy.act({name: observations[name] for name in env.agents})
-        rows.append(action_row(env, actions))
+        rows.append(action_row(env, actions, texts))
         observations, _, _, _, _ = env.step(actions, messages=messages or None)
     return episode_line(context.episode_id, rows, policy)
 

@@ -157,6 +157,7 @@ class EmtpParallelEnv(ParallelEnv):
         self._derived: dict = {}
         self._goal_memo: tuple | None = None  # (object facts, whether the goal held)
         self._inbox_entries: tuple | None = None  # (inbox, its encoded entries)
+        self._decoded: dict[int, Action] = {}  # move index -> action (decode_action)
         obs = {
             "pose": spaces.Box(-POSE_BOUND, POSE_BOUND, shape=(3,), dtype=np.int64),
             "held": spaces.Discrete(self.n_objects + 1),
@@ -190,6 +191,14 @@ class EmtpParallelEnv(ParallelEnv):
     # ----------------------------------------------------------------------------------------
     def decode_action(self, index: int) -> Action:
         index = int(index)
+        known = self._decoded.get(index)
+        if known is not None:
+            return known
+        action = self._decode(index)
+        self._decoded[index] = action
+        return action
+
+    def _decode(self, index: int) -> Action:
         if not 0 <= index < self.n_actions:
             raise EmtpError(f"action index {index} outside 0..{self.n_actions - 1}")
         if index < N_NAV:
