@@ -179,9 +179,10 @@ class Knowledge:
         return self._unexplored
 
     def view_gains(self) -> np.ndarray:
-        """Per pose, the observable cells it shows that are not explored yet, as
-        ``prior.view @ (observable & ~explored)`` in float32 gives them (exact counts):
-        computed once, then lowered by the poses that see each cell explored since."""
+        """Per pose, the observable cells it shows that are not explored yet, the counts
+        ``prior.view @ (observable & ~explored)`` gives (int64; float32 if the view's
+        entries are not all one): computed once, then lowered by the poses that see each
+        cell explored since. Callers must not modify the array."""
         prior = self.prior
         viewers = prior.viewers
         if self._gains is None or viewers is None:
@@ -199,7 +200,7 @@ class Knowledge:
                 rows = viewers.indices[starts + np.arange(int(lengths.sum()))]
                 self._gains -= np.bincount(rows, minlength=len(self._gains))
         self._gains_explored = self.explored.copy()
-        return self._gains.astype(np.float32)
+        return self._gains
 
     def map_explored(self) -> bool:
         return self.unexplored_count() <= EXPLORED_CELLS_LEFT

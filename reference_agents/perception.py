@@ -93,7 +93,7 @@ class Perception:
         k.agent_next[self.i] = state >> 2
         k.agent_held[self.i] = held
         k.look(state)
-        visible = np.asarray(obs["visible"], dtype=bool)
+        visible = obs["visible"]  # 0/1 per instance
         types = self.table.types
         seen, gone = k.seen, k.gone
         for obj in np.flatnonzero(visible).tolist():
