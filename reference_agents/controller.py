@@ -45,7 +45,13 @@ import numpy as np
 from emtp_bench.sim.actions import MOVE_AHEAD, PICKUP, PUT, STOP, WAIT, Action
 from emtp_bench.sim.transition import RESULT_CODES
 from reference_agents.allocation import Allocator, chain_receptacles, chain_stages, open_jobs
-from reference_agents.costs import ChainCosts, StageFields, drop_pool, usable_of
+from reference_agents.costs import (
+    StageFields,
+    chain_costs,
+    drop_pool,
+    goal_states,
+    usable_of,
+)
 from reference_agents.decomposition import (
     ACT,
     DONE,
@@ -167,9 +173,9 @@ class AgentController:
     # ------------------------------------------------------------------------------------
     def act(self, obs: dict[str, Any], step: int) -> tuple[int, str | None]:
         """The action index for this step and the message to send (None without comm)."""
-        grid = self.prior.grid
-        i, j, heading = (int(v) for v in obs["pose"])
-        state = grid.state(i, j, heading)
+        pose = obs["pose"]
+        i, j, heading = pose.tolist() if isinstance(pose, np.ndarray) else (int(v) for v in pose)
+        state = self.world.state_of(i, j, heading)
         held = int(obs["held"]) - 1
         code = int(obs["last_result"])
         result = RESULT_CODES[code - 1] if code > 0 else None
@@ -298,7 +304,7 @@ class AgentController:
         k = self.private
         if self.fields is not None:
             return self._oracle_chain(c, st, receptacles, obs, state, held, step)
-        costs = ChainCosts(self.task, k, receptacles, slot=self.task.slot_of(c))
+        costs = chain_costs(self.task, k, receptacles, slot=self.task.slot_of(c))
         drow = self.prior.dist[state >> 2]
         if st.stage == PICK or st.holder != self.i:  # a pick, or a race for a second instance
             if held >= 0:
@@ -381,11 +387,7 @@ class AgentController:
         if not pool:
             return None
         mask = obs["action_mask"]
-        here = []
-        for x in pool:
-            poses = k.location(x)
-            if poses.size and state in set(poses.tolist()):
-                here.append(x)
+        here = [x for x in pool if k.acts_from(x, state)]
         if here and rest and self.fields is not None:
             whole = self.fields.chain((self._goals(pool), *rest))
             if int(whole[state]) < int(self.fields.initial((self._goals(pool), *rest))[state]):
@@ -406,6 +408,4 @@ class AgentController:
         return self.motion.navigate(goals, state, step, rest)
 
     def _goals(self, pool: list[int]) -> np.ndarray:
-        goals = [self.private.location(x) for x in pool]
-        goals = [g for g in goals if g.size]
-        return np.unique(np.concatenate(goals)) if goals else np.zeros(0, dtype=np.int64)
+        return goal_states(self.private, pool)

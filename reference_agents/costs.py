@@ -111,6 +111,20 @@ class ChainCosts:
         return best, choice
 
 
+def chain_costs(
+    task: TaskModel, knowledge: Knowledge, receptacles: tuple[str, ...], slot: int = 0
+) -> ChainCosts:
+    """The :class:`ChainCosts` of a chain, kept in the knowledge's memo until it changes
+    (its pools and remembered costs follow from what the knowledge holds then)."""
+    memo = knowledge.memo()
+    key = ("chain_costs", task, receptacles, slot)
+    found = memo.get(key)
+    if found is None:
+        found = ChainCosts(task, knowledge, receptacles, slot=slot)
+        memo[key] = found
+    return found
+
+
 def usable_of(
     knowledge: Knowledge, rtypes: Sequence[str], code: int, held_type: str | None
 ) -> list[int]:
@@ -136,7 +150,19 @@ def drop_pool(knowledge: Knowledge, otype: str) -> list[int]:
 
 
 def goal_states(knowledge: Knowledge, pool: Sequence[int]) -> np.ndarray:
-    """The interaction poses of ``pool``'s instances where they are believed to be."""
+    """The interaction poses of ``pool``'s instances where they are believed to be (sorted
+    state ids; kept in the knowledge's memo until it changes, so callers must not modify
+    the array)."""
+    memo = knowledge.memo()
+    key = ("goal_states", tuple(pool))
+    found = memo.get(key)
+    if found is None:
+        found = _goal_states(knowledge, pool)
+        memo[key] = found
+    return found
+
+
+def _goal_states(knowledge: Knowledge, pool: Sequence[int]) -> np.ndarray:
     poses = [knowledge.location(k) for k in pool]
     poses = [p for p in poses if p.size]
     return np.unique(np.concatenate(poses)) if poses else np.zeros(0, dtype=np.int64)

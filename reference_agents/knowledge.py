@@ -49,6 +49,9 @@ class Knowledge:
         starts = [int(s) for s in starts]
         n = len(starts)
         self.explored = np.zeros(prior.n_footprint, dtype=bool)
+        self.explored_bits = 0  # self.explored as an integer (bit f: footprint cell f)
+        self._gains: np.ndarray | None = None  # view_gains() as of _gains_explored
+        self._gains_explored: np.ndarray | None = None
         self.seen: dict[int, int] = {}  # instance -> step first seen
         self.seen_types: dict[str, list[int]] = {}
         self.gone: set[int] = set()  # not where it was believed to be, place unknown
@@ -99,9 +102,10 @@ class Knowledge:
         if state in self._looked:
             return
         self._looked.add(state)
-        idx = self.prior.seen_from(state)
-        if idx.size and not self.explored[idx].all():
-            self.explored[idx] = True
+        row = self.prior.seen_bits(state)
+        if row & ~self.explored_bits:  # a cell not explored yet
+            self.explored_bits |= row
+            self.explored[self.prior.seen_from(state)] = True
             self._unexplored = None
 
     def see(self, k: int, step: int) -> bool:
@@ -174,6 +178,30 @@ class Knowledge:
             self._unexplored = int(np.count_nonzero(self.prior.observable & ~self.explored))
         return self._unexplored
 
+    def view_gains(self) -> np.ndarray:
+        """Per pose, the observable cells it shows that are not explored yet, the counts
+        ``prior.view @ (observable & ~explored)`` gives (int64; float32 if the view's
+        entries are not all one): computed once, then lowered by the poses that see each
+        cell explored since. Callers must not modify the array."""
+        prior = self.prior
+        viewers = prior.viewers
+        if self._gains is None or viewers is None:
+            unexplored = (prior.observable & ~self.explored).astype(np.float32)
+            gains = prior.view @ unexplored
+            if viewers is None:
+                return gains
+            self._gains = gains.astype(np.int64)
+        else:
+            new = np.flatnonzero(self.explored & ~self._gains_explored & prior.observable)
+            if new.size:
+                lo, hi = viewers.indptr[new], viewers.indptr[new + 1]
+                lengths = hi - lo
+                starts = np.repeat(lo - (np.cumsum(lengths) - lengths), lengths)
+                rows = viewers.indices[starts + np.arange(int(lengths.sum()))]
+                self._gains -= np.bincount(rows, minlength=len(self._gains))
+        self._gains_explored = self.explored.copy()
+        return self._gains
+
     def map_explored(self) -> bool:
         return self.unexplored_count() <= EXPLORED_CELLS_LEFT
 
@@ -192,6 +220,17 @@ class Knowledge:
                 continue
             return self.table.poses[k]
         return _EMPTY
+
+    def acts_from(self, k: int, state: int) -> bool:
+        """Whether ``state`` is one of :meth:`location`'s poses of ``k``."""
+        for _ in range(MAX_DEPTH):
+            if k in self.holder or k in self.gone:
+                return False
+            if k in self.placed:
+                k = self.placed[k][0]
+                continue
+            return state in self.table.pose_sets[k]
+        return False
 
     def anchor(self, k: int) -> int:
         """The static instance where ``k`` is believed to rest (``k`` if never moved)."""

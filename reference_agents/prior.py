@@ -132,6 +132,7 @@ class MapPrior:
     fields: FieldCache
     _front: dict = dataclass_field(default_factory=dict, repr=False)  # goal bytes -> field
     _components: dict = dataclass_field(default_factory=dict, repr=False)  # blocked -> components
+    _seen_bits: dict = dataclass_field(default_factory=dict, repr=False)  # state -> view bits
 
     @property
     def n_cells(self) -> int:
@@ -173,6 +174,37 @@ class MapPrior:
         """Footprint indices observed from pose ``state``."""
         lo, hi = self.view.indptr[state], self.view.indptr[state + 1]
         return self.view.indices[lo:hi]
+
+    @property
+    def observable_bits(self) -> int:
+        """:attr:`observable` as an integer (bit ``f``: footprint cell ``f``)."""
+        bits = self._seen_bits.get("observable")
+        if bits is None:
+            bits = int.from_bytes(
+                np.packbits(self.observable, bitorder="little").tobytes(), "little"
+            )
+            self._seen_bits["observable"] = bits
+        return bits
+
+    @property
+    def viewers(self) -> sparse.csc_matrix | None:
+        """:attr:`view` by columns (the poses that see each footprint cell), or None when
+        its entries are not all one (then gains are not counts)."""
+        if "viewers" not in self._seen_bits:
+            csc = self.view.tocsc()
+            self._seen_bits["viewers"] = csc if bool(np.all(csc.data == 1.0)) else None
+        return self._seen_bits["viewers"]
+
+    def seen_bits(self, state: int) -> int:
+        """:meth:`seen_from` as an integer whose bit ``f`` is set for footprint cell ``f``
+        (remembered per pose)."""
+        bits = self._seen_bits.get(state)
+        if bits is None:
+            row = np.zeros(self.n_footprint, dtype=bool)
+            row[self.seen_from(state)] = True
+            bits = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
+            self._seen_bits[state] = bits
+        return bits
 
 
 def build_prior(grid: NavGrid, footprint: np.ndarray) -> MapPrior:
@@ -232,6 +264,7 @@ class InstanceTable:
         self.receptacle = world.receptacle
         self.poses: list[np.ndarray] = [np.array(sorted(p), dtype=np.int64) for p in world.poses]
         self.cells: list[np.ndarray] = [np.unique(p >> 2) for p in self.poses]
+        self.pose_sets: list[frozenset[int]] = [frozenset(p.tolist()) for p in self.poses]
         self.between: dict[tuple[int, int], float] = {}  # cached instance-to-instance moves
         self.by_type: dict[str, list[int]] = {}
         for k, t in enumerate(self.types):

@@ -11,6 +11,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from emtp_bench.pipeline.build import build
 from emtp_bench.pipeline.recipe import load_recipe
@@ -194,6 +196,34 @@ def test_messages_stay_within_the_limit() -> None:
     assert sent == list(range(100, 400))
 
 
+ints = st.integers(min_value=-1, max_value=10**6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    events=st.lists(st.lists(ints, min_size=3, max_size=3), max_size=30),
+    gone=st.lists(ints, max_size=60),
+    seen=st.lists(ints, max_size=120),
+    base=st.dictionaries(st.sampled_from("pnwhxz"), ints, max_size=6),
+    job=st.one_of(st.none(), st.text("cpr0123456789", max_size=4)),
+)
+def test_pack_fills_messages_as_its_plain_definition(events, gone, seen, base, job) -> None:
+    if job is not None:
+        base = {**base, "j": job}
+    fast, plain = Outbox(), Outbox()
+    for box in (fast, plain):
+        box.events.extend([list(e) for e in events])
+        box.gone.extend(gone)
+        box.seen.extend(seen)
+    for _ in range(4):
+        assert fast.pack(base) == plain.pack_reference(base)
+        assert (list(fast.events), list(fast.gone), list(fast.seen)) == (
+            list(plain.events),
+            list(plain.gone),
+            list(plain.seen),
+        )
+
+
 @pytest.mark.parametrize(
     "text, expected",
     [
@@ -313,3 +343,31 @@ def test_orderings_count_holds_ties_and_failures_per_cell() -> None:
     table = orderings_table(results)
     assert "| DTD over FTD | 1 / 1 / 1 | 1 / 1 / 1 | dtd-dta vs ftd-dta hard/I (-100.0" in table
     assert "FTA over Init" not in table
+
+
+def test_gains_kept_up_to_date_equal_the_plain_counts() -> None:
+    import numpy as np
+    import sim_scenes as sc
+
+    from emtp_bench.sim.world import World
+    from reference_agents.exploration import Explorer
+    from reference_agents.knowledge import Knowledge
+    from reference_agents.prior import instances_of, prior_of
+
+    world = World(sc.house(), sc.KITCHEN_RULES)
+    prior = prior_of(world)
+    knowledge = Knowledge(prior, instances_of(world), [0])
+    explorer = Explorer(0, prior, knowledge, False, None)
+    rng = np.random.default_rng(5)
+    for state in rng.permutation(prior.grid.n_states)[:60].tolist():
+        knowledge.look(state)
+        unexplored = (prior.observable & ~knowledge.explored).astype(np.float32)
+        plain = prior.view @ unexplored
+        kept = knowledge.view_gains()
+        assert np.array_equal(kept, plain)
+        dist = np.arange(len(plain), dtype=np.float64) % 7 + 3.0
+        assert np.array_equal(kept / dist, plain / dist)  # the same scores
+        for target in rng.integers(0, prior.grid.n_states, 5).tolist():
+            idx = prior.seen_from(target)
+            count = int(np.count_nonzero(prior.observable[idx] & ~knowledge.explored[idx]))
+            assert explorer.gain(target) == count
