@@ -26,8 +26,15 @@ from expert_scenes import (
     stage_poses,
 )
 
+from emtp_bench.episodes.allocation import allocations
 from emtp_bench.episodes.chains import build_chains
-from emtp_bench.episodes.expert import ExpertPlan, plan_episode
+from emtp_bench.episodes.expert import (
+    ExpertPlan,
+    _independent,
+    _replays_cleanly,
+    _tracks_collide,
+    plan_episode,
+)
 from emtp_bench.episodes.paths import descend, sequence_plan
 from emtp_bench.episodes.routes import Routes
 from emtp_bench.sim.actions import MOVE_AHEAD, PICKUP, PUT, STOP, Action
@@ -329,3 +336,42 @@ def test_joint_actions_pad_with_stop_then_none():
     ]
     # the makespan bounds the steps: the agent that finishes last never sends Stop
     assert len(plan.joint_actions()) == plan.makespan
+
+
+# collision check before the replay ----------------------------------------------------------
+def _independent_plans(world, spec, starts, limit: int = 12):
+    """The first ``limit`` allocations' independent plans (no collision repair)."""
+    chains = build_chains(world, spec)
+    routes = Routes(world, chains)
+    for makespan, total, allocation in itertools.islice(allocations(routes, starts), limit):
+        per_agent = _independent(world, routes, starts, allocation)
+        yield ExpertPlan(tuple(per_agent), allocation, makespan, makespan, total)
+
+
+def test_colliding_tracks_never_replay_cleanly(room, corridor):
+    """A plan whose cells over time break the collision rule fails its replay, and the
+    check finds the corridor's head-on and blocked plans."""
+    rng = np.random.default_rng(7)
+    cases = [
+        (
+            corridor,
+            TaskSpec("II", "throw", ("Bread", "Apple"), "GarbageCan"),
+            [(0, 0, 90), (14, 0, 270)],
+        ),
+        (
+            corridor,
+            TaskSpec("I", "throw", ("Bread",), "GarbageCan"),
+            [(2, 0, 90), (3, 0, 270), (0, 0, 270)],
+        ),
+    ]
+    for spec in TYPE_I_III + TYPE_II:
+        for n in (2, 3):
+            cases.append((room, spec, random_poses(room[0], rng, n, gap=0.5)))
+    rejected = 0
+    for (_scene, world), spec, poses in cases:
+        starts = [world.state_of(*p) for p in poses]
+        for plan in _independent_plans(world, spec, starts):
+            if _tracks_collide(world, starts, plan):
+                rejected += 1
+                assert _replays_cleanly(world, starts, plan, spec.goal()) is None
+    assert rejected >= 2

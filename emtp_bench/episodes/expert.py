@@ -94,6 +94,34 @@ def _count(per_agent) -> int:
     return sum(1 for acts in per_agent for a in acts if a.code not in (WAIT, STOP))
 
 
+def _tracks_collide(world: World, starts: Sequence[int], plan: ExpertPlan) -> bool:
+    """Whether the plan's cells over time, each action assumed to succeed, break the
+    simulator's collision rule within its makespan (joint steps).
+
+    At the first step where they do, the replay either failed an action before or has
+    every agent on its assumed cell, so the MoveAhead there fails (its target cell was
+    occupied at the start of the step or is another mover's target): a plan this rejects
+    cannot replay cleanly. Finished and idle agents stay on their last cell."""
+    span = plan.makespan
+    tracks = []
+    for a, own in enumerate(plan.per_agent):
+        cells = _track(world, starts[a], own[:span])
+        if -1 in cells:
+            return True  # a MoveAhead into a cell that is not navigable
+        tracks.append(cells + [cells[-1]] * (span + 1 - len(cells)))
+    n = len(tracks)
+    for a in range(n):
+        mine = tracks[a]
+        others = [tracks[b] for b in range(n) if b != a]
+        for t in range(span):
+            nxt = mine[t + 1]
+            if nxt != mine[t]:
+                for other in others:
+                    if other[t] == nxt or other[t + 1] == nxt:
+                        return True
+    return False
+
+
 def _replays_cleanly(world: World, starts, plan: ExpertPlan, goal: Goal) -> ReplayResult | None:
     """The plan's replay if in the simulator every action succeeds and the goal first
     holds at exactly its makespan, else None."""
@@ -230,7 +258,8 @@ def plan_episode(
             break
         per_agent = _independent(world, routes, starts, allocation)
         plan = ExpertPlan(tuple(per_agent), allocation, makespan, makespan, total)
-        replayed = _replays_cleanly(world, starts, plan, goal)
+        collides = _tracks_collide(world, starts, plan)
+        replayed = None if collides else _replays_cleanly(world, starts, plan, goal)
         if replayed is None:
             if repairs == REPAIR_LIMIT:
                 break
