@@ -31,6 +31,8 @@ import heapq
 import itertools
 from collections.abc import Iterator, Sequence
 
+import numpy as np
+
 from emtp_bench.episodes.routes import Routes
 from emtp_bench.nav.paths import UNREACHABLE
 
@@ -120,6 +122,12 @@ def _partitions(n: int, m: int) -> tuple[tuple[tuple[int, ...], tuple[tuple[int,
     return tuple(out)
 
 
+@functools.lru_cache(maxsize=64)
+def _mask_array(n: int, m: int) -> np.ndarray:
+    """The masks of :func:`_partitions` as an int64 array, one row per partition."""
+    return np.array([masks for masks, _subsets in _partitions(n, m)], dtype=np.int64)
+
+
 @functools.lru_cache(maxsize=1024)
 def _subset(mask: int) -> tuple[int, ...]:
     return tuple(c for c in range(mask.bit_length()) if mask >> c & 1)
@@ -160,26 +168,61 @@ class _AgentCosts:
                 (min(single[o[0]] + gaps, UNREACHABLE), o) for gaps, o in self.routes.orders(subset)
             )
             start = self.starts[agent]
+            route = self.routes.route
             found = (UNREACHABLE, subset)
             for lower, order in ranked:
                 if (lower, order) > found:
                     break
-                cost = self.routes.cost(order, start)
+                cost = int(route(order).fields[0][start])  # Routes.cost of a non-empty order
                 if (cost, order) < found:
                     found = (cost, order)
             self._best[key] = found
         return found
 
 
+def _refined_fast(heap: list[tuple], costs: _AgentCosts) -> Iterator[tuple[int, int, Allocation]]:
+    """:func:`_refined` reading ``costs``' memo of exact best orders directly (one call
+    of :meth:`_AgentCosts.best` per (agent, subset) rather than per popped entry)."""
+    heapq.heapify(heap)
+    memo = costs._best
+    pop, push = heapq.heappop, heapq.heappush
+    while heap:
+        makespan, total, exact, item = pop(heap)
+        if exact:
+            yield makespan, total, item
+            continue
+        top = total = 0
+        orders = []
+        for a, subset in enumerate(item):
+            if subset:
+                found = memo.get((a, subset))
+                if found is None:
+                    found = costs.best(a, subset)
+                cost, order = found
+                if cost >= UNREACHABLE:
+                    break
+                top = max(top, cost)
+                total += cost
+                orders.append(order)
+            else:
+                orders.append(())
+        else:
+            push(heap, (top, total, 1, tuple(orders)))
+
+
 def allocations(routes: Routes, starts: Sequence[int]) -> Iterator[tuple[int, int, Allocation]]:
     """Every feasible allocation as ``(makespan, total, allocation)``, in increasing order."""
     n, m = len(starts), len(routes.chains)
     costs = _AgentCosts(routes, starts)
-    lower = [costs.bounds(a) for a in range(n)]
-    heap: list[tuple] = []
-    for masks, subsets in _partitions(n, m):
-        bounds = [lower[a][mask] for a, mask in enumerate(masks)]
-        top = max(bounds)
-        if top < UNREACHABLE:
-            heap.append((top, sum(bounds), 0, subsets))
-    yield from _refined(heap, costs)
+    lower = np.array([costs.bounds(a) for a in range(n)], dtype=np.int64)
+    bounds = lower[np.arange(n), _mask_array(n, m)]  # (partitions, agents)
+    tops, totals = bounds.max(axis=1), bounds.sum(axis=1)
+    keep = np.flatnonzero(tops < UNREACHABLE)
+    parts = _partitions(n, m)
+    heap = [
+        (top, total, 0, parts[k][1])
+        for top, total, k in zip(
+            tops[keep].tolist(), totals[keep].tolist(), keep.tolist(), strict=True
+        )
+    ]
+    yield from _refined_fast(heap, costs)
