@@ -145,15 +145,13 @@ class _AgentCosts:
         self.singles = [[int(routes.single(c)[s]) for c in range(m)] for s in self.starts]
         self._best: dict[tuple[int, tuple[int, ...]], tuple[int, tuple[int, ...]]] = {}
 
-    def bounds(self, agent: int) -> list[int]:
-        """The least bound of every chain subset, indexed by bit mask (0 for the empty one)."""
-        single = self.singles[agent]
-        out = [0] * (1 << len(single))
-        for mask in range(1, len(out)):
-            subset = _subset(mask)
-            floors = self.routes.floors(subset)
-            least = min(single[c] + f for c, f in zip(subset, floors, strict=True))
-            out[mask] = min(least, UNREACHABLE)
+    def bound_rows(self) -> np.ndarray:
+        """The least bound of every chain subset per agent, int64 (agents, bit masks; 0 for
+        the empty subset), from :meth:`Routes.floor_rows`."""
+        rows = self.routes.floor_rows()
+        singles = np.array(self.singles, dtype=np.int64)  # (agents, chains)
+        out = np.minimum((rows[None, :, :] + singles[:, None, :]).min(axis=2), UNREACHABLE)
+        out[:, 0] = 0
         return out
 
     def best(self, agent: int, subset: tuple[int, ...]) -> tuple[int, tuple[int, ...]]:
@@ -214,7 +212,7 @@ def allocations(routes: Routes, starts: Sequence[int]) -> Iterator[tuple[int, in
     """Every feasible allocation as ``(makespan, total, allocation)``, in increasing order."""
     n, m = len(starts), len(routes.chains)
     costs = _AgentCosts(routes, starts)
-    lower = np.array([costs.bounds(a) for a in range(n)], dtype=np.int64)
+    lower = costs.bound_rows()
     bounds = lower[np.arange(n), _mask_array(n, m)]  # (partitions, agents)
     tops, totals = bounds.max(axis=1), bounds.sum(axis=1)
     keep = np.flatnonzero(tops < UNREACHABLE)

@@ -31,6 +31,8 @@ from emtp_bench.nav.staged import stage_before
 from emtp_bench.sim.actions import PUT
 from emtp_bench.sim.world import World
 
+NOT_IN = 1 << 40  # a floor for a chain outside the subset: above any bound
+
 
 @dataclass(frozen=True)
 class Route:
@@ -83,6 +85,7 @@ class Routes:
         self._gaps: dict[tuple[int, int], int] = {}
         self._orders: dict[tuple[int, ...], tuple[tuple[int, tuple[int, ...]], ...]] = {}
         self._floors: dict[tuple[int, ...], tuple[int, ...]] = {}
+        self._floor_rows: np.ndarray | None = None
         #: collision repair's space-time plans of one agent, by (start state, chain order,
         #: cells over time of the agents planned before it, horizon), for the task's other
         #: allocations and episodes (:func:`emtp_bench.episodes.expert._prioritized`)
@@ -186,3 +189,17 @@ class Routes:
                     best[order[0]] = gaps
             found = self._floors[subset] = tuple(best[c] for c in subset)
         return found
+
+    def floor_rows(self) -> np.ndarray:
+        """``rows[mask, c]``: :meth:`floors` of chain ``c`` in the subset of bit mask
+        ``mask`` (int64, :data:`NOT_IN` where ``c`` is not in it), so the least bound of
+        every subset from ``x`` is ``min((rows + singles(x)).min(axis=1), UNREACHABLE)``
+        (and 0 for the empty subset). Memoised."""
+        if self._floor_rows is None:
+            m = len(self.chains)
+            rows = np.full((1 << m, m), NOT_IN, dtype=np.int64)
+            for mask in range(1, 1 << m):
+                subset = tuple(c for c in range(m) if mask >> c & 1)
+                rows[mask, list(subset)] = self.floors(subset)
+            self._floor_rows = rows
+        return self._floor_rows
