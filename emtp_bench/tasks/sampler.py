@@ -165,9 +165,15 @@ def base_candidates(
         singles = [b for b in (base("I", action, (o,)) for o in objects) if b is not None]
         out[("I", action)] = singles
         pairs = []
+        # a pair's candidate is acceptable only where each object's is (same slot tables)
+        acceptable = {
+            b.objects: {c.receptacle for c in answers.accepted(b.present)} for b in singles
+        }
         for a, b in combinations(singles, 2):
             if not home_rooms(kb, a.objects[0]) & home_rooms(kb, b.objects[0]):
                 continue
+            if acceptable[a.objects].isdisjoint(acceptable[b.objects]):
+                continue  # base() would find no acceptable candidate
             pair = base("II", action, a.objects + b.objects)
             if pair is not None:
                 pairs.append(pair)
