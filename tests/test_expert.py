@@ -31,6 +31,7 @@ from emtp_bench.episodes.chains import build_chains
 from emtp_bench.episodes.expert import (
     ExpertPlan,
     _independent,
+    _prioritized,
     _replays_cleanly,
     _tracks_collide,
     plan_episode,
@@ -375,3 +376,27 @@ def test_colliding_tracks_never_replay_cleanly(room, corridor):
                 rejected += 1
                 assert _replays_cleanly(world, starts, plan, spec.goal()) is None
     assert rejected >= 2
+
+
+def test_repair_bound_keeps_every_plan_below_it(room, corridor):
+    """Collision repair given a bound returns the unbounded repair whenever that is below
+    the bound."""
+    rng = np.random.default_rng(11)
+    cases = [(corridor, TYPE_II[2], [(0, 0, 90), (14, 0, 270)])]
+    for spec in TYPE_II:
+        cases.append((room, spec, random_poses(room[0], rng, 3, gap=0.5)))
+    checked = 0
+    for (_scene, world), spec, poses in cases:
+        starts = [world.state_of(*p) for p in poses]
+        routes = Routes(world, build_chains(world, spec))
+        for makespan, _total, allocation in itertools.islice(allocations(routes, starts), 6):
+            full = _prioritized(world, Routes(world, routes.chains), starts, allocation, makespan)
+            if full is None:
+                continue
+            key = (full.makespan, full.total_actions)
+            for above in (key, (key[0], key[1] + 1), (key[0] + 1, 0), (key[0] + 5, 0)):
+                bounded = _prioritized(world, routes, starts, allocation, makespan, above)
+                if key < above:
+                    checked += 1
+                    assert bounded == full
+    assert checked > 0

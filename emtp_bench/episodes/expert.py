@@ -132,10 +132,18 @@ def _replays_cleanly(world: World, starts, plan: ExpertPlan, goal: Goal) -> Repl
 
 
 def _prioritized(
-    world: World, routes: Routes, starts: Sequence[int], allocation: Allocation, lower: int
+    world: World,
+    routes: Routes,
+    starts: Sequence[int],
+    allocation: Allocation,
+    lower: int,
+    above: tuple[int, int] | None = None,
 ) -> ExpertPlan | None:
     """The best plan over every priority order of the moving agents (fewest joint steps,
     then fewest actions); ``None`` if no order yields one within the horizon.
+
+    With ``above`` (joint steps, actions), an order is given up as soon as it cannot end
+    below it: the result is the same whenever the best plan is below ``above``.
 
     An agent's plan depends only on the agents planned before it, in their order, so each
     prefix of the priority orders is planned once (the orders share their first agents);
@@ -171,9 +179,12 @@ def _prioritized(
             span = max(span, len(found[0]))
             actions += found[2]
             rest -= floor[a]
+            later = priority[k + 1 :]
             if best is not None and _cannot_beat(
-                span, actions, rest, priority[k + 1 :], floor, best
+                span, actions, rest, later, floor, (best.makespan, best.total_actions)
             ):
+                break
+            if above is not None and _cannot_beat(span, actions, rest, later, floor, above):
                 break
         else:  # every agent of this order has a plan
             plan = ExpertPlan(tuple(per_agent), allocation, span, lower, actions)
@@ -185,13 +196,15 @@ def _prioritized(
     return best
 
 
-def _cannot_beat(span: int, actions: int, rest: int, later, floor: dict, best: ExpertPlan) -> bool:
+def _cannot_beat(
+    span: int, actions: int, rest: int, later, floor: dict, best: tuple[int, int]
+) -> bool:
     """Whether an order whose first agents take ``span`` joint steps and ``actions``
-    actions, with agents ``later`` still to plan, must end at or above ``best``'s
-    (makespan, actions): each later agent takes at least its route's cost ``floor[a]``
-    in steps and in actions (its actions but Wait are a route through its stages)."""
+    actions, with agents ``later`` still to plan, must end at or above ``best`` (joint
+    steps, actions): each later agent takes at least its route's cost ``floor[a]`` in
+    steps and in actions (its actions but Wait are a route through its stages)."""
     low_span = max([span, *(floor[a] for a in later)])
-    return (low_span, actions + rest) >= (best.makespan, best.total_actions)
+    return (low_span, actions + rest) >= best
 
 
 def _plan_one(
@@ -237,6 +250,11 @@ def _track(world: World, start: int, actions: Sequence[Action]) -> list[int]:
     return cells
 
 
+def _beats(plan: ExpertPlan, best: ExpertPlan) -> bool:
+    """Whether ``plan`` has fewer joint steps than ``best``, or as many and fewer actions."""
+    return (plan.makespan, plan.total_actions) < (best.makespan, best.total_actions)
+
+
 def plan_episode(
     world: World,
     chains: Sequence[Chain],
@@ -264,18 +282,16 @@ def plan_episode(
             if repairs == REPAIR_LIMIT:
                 break
             repairs += 1
-            repaired = _prioritized(world, routes, starts, allocation, makespan)
-            if repaired is None:
-                continue
+            above = None if best is None else (best.makespan, best.total_actions)
+            repaired = _prioritized(world, routes, starts, allocation, makespan, above)
+            if repaired is None or (best is not None and not _beats(repaired, best)):
+                continue  # not kept whatever its replay shows
             replayed = _replays_cleanly(world, starts, repaired, goal)
             if replayed is None:
                 continue
             plan = repaired
         plan = dataclasses.replace(plan, replayed=replayed)
-        if best is None or (plan.makespan, plan.total_actions) < (
-            best.makespan,
-            best.total_actions,
-        ):
+        if best is None or _beats(plan, best):
             best = plan
     if lower is None:
         raise ExpertError("some target cannot be reached from any agent")
