@@ -96,6 +96,7 @@ class LanguageLexicon:
             key = (row.kind, row.key, row.phrase)
             self._lex_counts[key] = int(row.count)
             self._lex_shares[key] = (float(row.share_of_key), float(row.share_of_phrase))
+        self._nouns: dict[tuple[str, str], tuple[Word, ...]] = {}  # :meth:`nouns`, memoised
         self.verb_actions: dict[str, str] = {}
         for action, phrases in ACTION_VERBS.items():
             for phrase in phrases:
@@ -230,6 +231,14 @@ class LanguageLexicon:
         return self._attested("put", PLACE_VERBS)
 
     def nouns(self, object_type: str, role: str = "object") -> list[Word]:
+        """:meth:`nouns_of` (a fresh list, computed once per type and role)."""
+        key = (object_type, role)
+        found = self._nouns.get(key)
+        if found is None:
+            found = self._nouns[key] = tuple(self.nouns_of(object_type, role))
+        return list(found)
+
+    def nouns_of(self, object_type: str, role: str = "object") -> list[Word]:
         """Noun phrases for a type, most used first: its name and well-attested lexicon names.
 
         A lexicon phrase is kept when people use it for the type at least NOUN_MIN_COUNT
