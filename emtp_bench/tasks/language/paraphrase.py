@@ -471,8 +471,18 @@ class Paraphraser:
         self.names: NameTable = name_table(self.kb)
         self._pools: dict[tuple[str, str], list[Word]] = {}
         self._fitted: dict[tuple, list[Word]] = {}
+        self._weights: dict[int, tuple[list[Word], np.ndarray]] = {}  # by id of a pool
 
     # pools ----------------------------------------------------------------------------------
+    def _shares(self, words: list[Word]) -> np.ndarray:
+        """Each word's count over the pool's total (the draw's probabilities), once per
+        pool (pools are memoised lists, so the same list comes back)."""
+        found = self._weights.get(id(words))
+        if found is None or found[0] is not words:
+            weights = np.array([w.count for w in words], dtype=float)
+            found = self._weights[id(words)] = (words, weights / weights.sum())
+        return found[1]
+
     def pool(self, slot: str, key: str) -> list[Word]:
         """Words for ``slot`` (verb, put_verb, object, put_receptacle) of ``key``."""
         cache_key = (slot, key)
@@ -660,8 +670,7 @@ class Paraphraser:
                 words = self.pool(slot, key)
             else:
                 words = self.noun_pool(slot, key, scene)
-            weights = np.array([w.count for w in words], dtype=float)
-            word = words[int(rng.choice(len(words), p=weights / weights.sum()))]
+            word = words[int(rng.choice(len(words), p=self._shares(words)))]
             subs.append(Substitution(slot, key, word.phrase, word.source))
             return word.phrase
 
