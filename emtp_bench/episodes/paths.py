@@ -16,10 +16,12 @@ import numpy as np
 from emtp_bench.episodes.chains import Chain, Stage
 from emtp_bench.errors import EmtpError
 from emtp_bench.nav.paths import UNREACHABLE
-from emtp_bench.sim.actions import MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT, Action
+from emtp_bench.sim.actions import MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT, WAIT, Action
 from emtp_bench.sim.world import World
 
 NAV_ORDER = (MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT)
+#: one shared (immutable) Action per navigation code and Wait, so plans do not build them
+MOVES: dict[int, Action] = {code: Action(code) for code in (*NAV_ORDER, WAIT)}
 
 
 class Staged(Protocol):
@@ -57,7 +59,7 @@ def descend(world: World, chain: Staged, state: int) -> tuple[list[Action], int]
             for code, table in zip(NAV_ORDER, nexts, strict=True):
                 t = table[state]
                 if t >= 0 and field[t] == value - 1:
-                    actions.append(Action(code))
+                    actions.append(MOVES[code])
                     state = t
                     break
             else:  # pragma: no cover - fields are consistent by construction

@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from emtp_bench.episodes.chains import Stage
-from emtp_bench.episodes.paths import ExpertError, instance_at
+from emtp_bench.episodes.paths import MOVES, ExpertError, instance_at
 from emtp_bench.sim.actions import MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT, WAIT, Action
 from emtp_bench.sim.world import World
 
@@ -319,7 +319,7 @@ def _reconstruct_packed(world, stages, packed, reserved, goal_masks) -> list[Act
             st = stages[stage]
             actions.append(Action(st.code, instance_at(world, st, state)))
         else:
-            actions.append(Action(code))
+            actions.append(MOVES[code])
     return actions
 
 
