@@ -208,6 +208,18 @@ def _budget_curve(overall: dict[str, Any]) -> tuple[list[float], list[float]]:
     return xs + [4.0], ys + [100 * overall["SR"]]
 
 
+def _draw_budgets(ax, scores: dict[str, Any], names: list[str], title: str, ncol: int = 1):
+    """SR (%) against the step budget on ``ax``, one line per run of ``names``."""
+    for name in names:
+        xs, ys = _budget_curve(scores[name]["overall"])
+        ax.plot(xs, ys, marker="o", lw=1, alpha=0.8, label=name)
+    ax.set_xticks([1.5, 2.0, 3.0, 4.0], ["1.5 L", "2 L", "3 L", "max_steps"])
+    ax.set_ylabel("SR (%)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6, ncol=ncol, loc="lower right")
+
+
 def _error(group: dict[str, Any], metric: str) -> tuple[float, float]:
     ci = group.get("ci95", {}).get(metric)
     value = 100 * group[metric]
@@ -245,15 +257,9 @@ def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = Non
         ax.set_ylim(0, 118)
         ax.grid(axis="y", alpha=0.3)
         ax.legend(loc="upper center", ncol=3, fontsize=8)
-    ax = axes[1][0]
-    for name in sorted(k for k in scores if not k.startswith("learned")):
-        xs, ys = _budget_curve(scores[name]["overall"])
-        ax.plot(xs, ys, marker="o", lw=1, alpha=0.8, label=name)
-    ax.set_xticks([1.5, 2.0, 3.0, 4.0], ["1.5 L", "2 L", "3 L", "max_steps"])
-    ax.set_ylabel("SR (%)")
-    ax.set_title("Success within a step budget (multiples of the expert's L)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, ncol=2, loc="lower right")
+    heuristic = sorted(k for k in scores if not k.startswith("learned"))
+    title = "Success within a step budget (multiples of the expert's L)"
+    _draw_budgets(axes[1][0], scores, heuristic, title, ncol=2)
     ax = axes[1][1]
     names = [n for n in TABLE_IV if n in scores]
     y = np.arange(len(names))
@@ -270,15 +276,8 @@ def bar_chart(split_dir: Path, runs: Path, out: Path, answers: Path | None = Non
         from reference_agents.learned.report import draw_learned
 
         draw_learned(axes[2][0], scores)
-        ax = axes[2][1]
-        for name in sorted(k for k in scores if k.startswith("learned")):
-            xs, ys = _budget_curve(scores[name]["overall"])
-            ax.plot(xs, ys, marker="o", lw=1, alpha=0.8, label=name)
-        ax.set_xticks([1.5, 2.0, 3.0, 4.0], ["1.5 L", "2 L", "3 L", "max_steps"])
-        ax.set_ylabel("SR (%)")
-        ax.set_title("Learned runs: success within a step budget")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, loc="lower right")
+        names = sorted(k for k in scores if k.startswith("learned"))
+        _draw_budgets(axes[2][1], scores, names, "Learned runs: success within a step budget")
     fig.suptitle(f"Reference agents on {Path(split_dir).name}")
     fig.tight_layout()
     out = Path(out)
