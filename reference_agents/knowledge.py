@@ -209,28 +209,27 @@ class Knowledge:
         """Navigable cells not yet observed (cell indices)."""
         return np.flatnonzero(~self.explored[self.prior.nav_fp])
 
+    def _resting(self, k: int) -> int | None:
+        """The static instance whose poses reach ``k`` where it is believed to be (None if
+        unknown: held, gone, or placed deeper than MAX_DEPTH)."""
+        for _ in range(MAX_DEPTH):
+            if k in self.holder or k in self.gone:
+                return None
+            if k not in self.placed:
+                return k
+            k = self.placed[k][0]
+        return None
+
     def location(self, k: int) -> np.ndarray:
         """Poses from which ``k`` can be acted on where it is believed to be (empty if
         unknown: held, gone)."""
-        for _ in range(MAX_DEPTH):
-            if k in self.holder or k in self.gone:
-                return _EMPTY
-            if k in self.placed:
-                k = self.placed[k][0]
-                continue
-            return self.table.poses[k]
-        return _EMPTY
+        rest = self._resting(k)
+        return _EMPTY if rest is None else self.table.poses[rest]
 
     def acts_from(self, k: int, state: int) -> bool:
         """Whether ``state`` is one of :meth:`location`'s poses of ``k``."""
-        for _ in range(MAX_DEPTH):
-            if k in self.holder or k in self.gone:
-                return False
-            if k in self.placed:
-                k = self.placed[k][0]
-                continue
-            return state in self.table.pose_sets[k]
-        return False
+        rest = self._resting(k)
+        return rest is not None and state in self.table.pose_sets[rest]
 
     def anchor(self, k: int) -> int:
         """The static instance where ``k`` is believed to rest (``k`` if never moved)."""

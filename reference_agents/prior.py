@@ -17,6 +17,7 @@ oracle agents, for the ground truth).
 
 from __future__ import annotations
 
+import functools
 import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -175,25 +176,17 @@ class MapPrior:
         lo, hi = self.view.indptr[state], self.view.indptr[state + 1]
         return self.view.indices[lo:hi]
 
-    @property
+    @functools.cached_property
     def observable_bits(self) -> int:
         """:attr:`observable` as an integer (bit ``f``: footprint cell ``f``)."""
-        bits = self._seen_bits.get("observable")
-        if bits is None:
-            bits = int.from_bytes(
-                np.packbits(self.observable, bitorder="little").tobytes(), "little"
-            )
-            self._seen_bits["observable"] = bits
-        return bits
+        return as_bits(self.observable)
 
-    @property
+    @functools.cached_property
     def viewers(self) -> sparse.csc_matrix | None:
         """:attr:`view` by columns (the poses that see each footprint cell), or None when
         its entries are not all one (then gains are not counts)."""
-        if "viewers" not in self._seen_bits:
-            csc = self.view.tocsc()
-            self._seen_bits["viewers"] = csc if bool(np.all(csc.data == 1.0)) else None
-        return self._seen_bits["viewers"]
+        csc = self.view.tocsc()
+        return csc if bool(np.all(csc.data == 1.0)) else None
 
     def seen_bits(self, state: int) -> int:
         """:meth:`seen_from` as an integer whose bit ``f`` is set for footprint cell ``f``
@@ -202,9 +195,13 @@ class MapPrior:
         if bits is None:
             row = np.zeros(self.n_footprint, dtype=bool)
             row[self.seen_from(state)] = True
-            bits = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
-            self._seen_bits[state] = bits
+            bits = self._seen_bits[state] = as_bits(row)
         return bits
+
+
+def as_bits(mask: np.ndarray) -> int:
+    """A boolean vector as an integer whose bit ``f`` is ``mask[f]``."""
+    return int.from_bytes(np.packbits(mask, bitorder="little").tobytes(), "little")
 
 
 def build_prior(grid: NavGrid, footprint: np.ndarray) -> MapPrior:

@@ -169,6 +169,9 @@ def _prioritized(
     floor = {a: routes.cost(allocation[a], starts[a]) for a in movers}
     for priority in itertools.permutations(movers):
         per_agent: list[tuple[Action, ...]] = [()] * len(starts)
+        # what an order must end below: the best order so far, and ``above``
+        kept = None if best is None else (best.makespan, best.total_actions)
+        bound = min((b for b in (above, kept) if b is not None), default=None)
         span = actions = 0  # joint steps and actions of the agents planned so far
         rest = sum(floor.values())  # fewest actions of the agents not planned yet
         for k, a in enumerate(priority):
@@ -179,19 +182,13 @@ def _prioritized(
             span = max(span, len(found[0]))
             actions += found[2]
             rest -= floor[a]
-            later = priority[k + 1 :]
-            if best is not None and _cannot_beat(
-                span, actions, rest, later, floor, (best.makespan, best.total_actions)
+            if bound is not None and _cannot_beat(
+                span, actions, rest, priority[k + 1 :], floor, bound
             ):
-                break
-            if above is not None and _cannot_beat(span, actions, rest, later, floor, above):
                 break
         else:  # every agent of this order has a plan
             plan = ExpertPlan(tuple(per_agent), allocation, span, lower, actions)
-            if best is None or (plan.makespan, plan.total_actions) < (
-                best.makespan,
-                best.total_actions,
-            ):
+            if best is None or _beats(plan, best):
                 best = plan
     return best
 
