@@ -153,3 +153,18 @@ def test_another_schema_is_refused(tmp_path):
     with pytest.raises(EmtpError, match="another schema"), TableWriter(path, SCHEMA, 8) as writer:
         writer.write(example(3).drop_columns(["x"]))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_buffered_rows_hold_only_their_compressed_size(tmp_path):
+    """Rows waiting for their row group are kept compressed: once the appended table is
+    gone, the Arrow memory still held is far below the table's own size."""
+    pool = pa.default_memory_pool()
+    table = example(20_000)
+    before = pool.bytes_allocated()
+    with TableWriter(tmp_path / "t.parquet", SCHEMA, 50_000, sort_key="id") as writer:
+        writer.write(table)
+        size = table.nbytes
+        del table
+        held = pool.bytes_allocated() - before + size
+        assert held < size / 4, f"{held} bytes of Arrow memory held for {size} bytes of rows"
+    assert read_table(tmp_path / "t.parquet").num_rows == 20_000

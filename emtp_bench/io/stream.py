@@ -52,19 +52,21 @@ def part_files(path: Path) -> list[Path]:
     return []
 
 
-def _pack(table: pa.Table) -> tuple[pa.Buffer, int]:
+def _pack(table: pa.Table) -> tuple[bytes, int]:
     """``table`` as an Arrow IPC stream compressed whole with zstd, and its size: about a
     sixth of its memory, and a copy (a table unpickled from a worker's message no longer
     keeps the message alive). One compression call per table: compressing each buffer
-    (the IPC writer's own option) costs ten times more on a scene's small tables."""
+    (the IPC writer's own option) costs ten times more on a scene's small tables. The
+    compressed stream is kept as ``bytes`` of its own length: ``pa.compress`` into an Arrow
+    buffer keeps the codec's worst-case allocation, about the stream's whole size."""
     sink = pa.BufferOutputStream()
     with pa.ipc.new_stream(sink, table.schema) as writer:
         writer.write_table(table)
     raw = sink.getvalue()
-    return pa.compress(raw, codec="zstd", asbytes=False), raw.size
+    return pa.compress(raw, codec="zstd", asbytes=True), raw.size
 
 
-def _unpack(packed: tuple[pa.Buffer, int]) -> pa.Table:
+def _unpack(packed: tuple[bytes, int]) -> pa.Table:
     buffer, size = packed
     return pa.ipc.open_stream(pa.decompress(buffer, size, codec="zstd")).read_all()
 
@@ -95,7 +97,7 @@ class TableWriter:
         self.sort_key = sort_key
         self.options = dict(WRITE_OPTIONS if options is None else options)
         self.rows = 0  # rows written or buffered
-        self._buffer: list[tuple[pa.Buffer, int]] = []  # appended rows, compressed IPC
+        self._buffer: list[tuple[bytes, int]] = []  # appended rows, compressed IPC
         self._buffered = 0
         self._last_key = None
         self._parts: list[tuple[Path, int]] = []  # (temporary file, rows) of closed parts
