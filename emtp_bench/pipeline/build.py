@@ -436,6 +436,17 @@ ROW_GROUP_ROWS = {"scenes": 256, "tasks": 16_384, "episodes": 32_768, "demonstra
 WINDOW_PER_WORKER = 4
 
 
+def _preload_for_fork(kind: str, workers: int, state: dict) -> None:
+    """Load spaCy in this process when the jobs run in local workers forked from it, so
+    they share its pipeline (about 1.3 CPU-s and 130 MB per worker otherwise). Workers
+    started otherwise (a dask cluster) load it themselves; one worker runs the jobs here
+    and loads it on first use."""
+    if kind == "local" and workers > 1 and state.get("paraphraser") is not None:
+        from emtp_bench.nlp import load_english
+
+        load_english()
+
+
 def _run_jobs(
     root: Path, jobs: list, state: dict, where: tuple, report: BuildReport, progress
 ) -> dict[Path, int]:
@@ -469,6 +480,7 @@ def _run_jobs(
             for split in SPLIT_NAMES
             for name in TABLES
         }
+        _preload_for_fork(kind, workers, state)
         executor = stack.enter_context(
             open_executor(kind, workers, scheduler, initializer=_init_state, initargs=(state,))
         )
