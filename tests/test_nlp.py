@@ -7,6 +7,8 @@ import sys
 import textwrap
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from emtp_bench.nlp import _without_torch
 
@@ -57,3 +59,66 @@ def test_english_pipeline_loads_without_importing_torch():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "ROOT"]
+
+
+RULER_SENTENCES = (
+    "Put the washed apple in the fridge.",
+    "There's an apple on the counter; gets it and got it!",
+    "I ain't gonna let's go, y'all, c'm on, we gotta wash it.",
+    "Could you please heat the bread?  \n Then put it away.",
+    "The mug is dirty. Clean it, thanks.",
+    "",
+    "   ",
+)
+RULER_WORDS = (
+    "put heat cool clean the a mug apple bread fridge is are was 's 're there it "
+    "gon na got ta let c'm on y' all ai n't , . ? ! ; then please"
+).split()
+
+
+def _ruler_docs(texts):
+    """Docs of ``texts`` as the attribute ruler receives them (tagged and parsed)."""
+    from emtp_bench.nlp import load_english
+
+    nlp = load_english().nlp
+    return nlp.get_pipe("attribute_ruler"), list(
+        nlp.pipe(texts, disable=["attribute_ruler", "lemmatizer"])
+    )
+
+
+def test_ruler_index_is_installed_and_matches_spacy_on_sentences():
+    pytest.importorskip("spacy")
+    from spacy.pipeline import AttributeRuler
+
+    from emtp_bench.nlp import RulerIndex
+
+    ruler, docs = _ruler_docs(RULER_SENTENCES)
+    assert isinstance(ruler.match.__self__, RulerIndex)
+    for doc in docs:
+        assert ruler.match(doc) == AttributeRuler.match(ruler, doc), doc.text
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.lists(st.sampled_from(RULER_WORDS), max_size=14), min_size=1, max_size=8))
+def test_ruler_index_matches_spacy_on_random_word_strings(sentences):
+    pytest.importorskip("spacy")
+    from spacy.pipeline import AttributeRuler
+
+    ruler, docs = _ruler_docs([" ".join(words) for words in sentences])
+    for doc in docs:
+        assert ruler.match(doc) == AttributeRuler.match(ruler, doc), doc.text
+
+
+def test_ruler_index_refuses_patterns_it_does_not_read():
+    spacy = pytest.importorskip("spacy")
+    from emtp_bench.nlp import index_attribute_ruler
+
+    nlp = spacy.blank("en")
+    ruler = nlp.add_pipe("attribute_ruler")
+    ruler.add([[{"LOWER": {"IN": ["ok", "fine"]}}, {"IS_SPACE": False}]], {"LEMMA": "good"})
+    assert index_attribute_ruler(ruler)
+    doc = nlp("ok then, fine")
+    assert [t.lemma_ for t in doc] == ["good", "", "", ""]
+    ruler.add([[{"LENGTH": 4}]], {"LEMMA": "four"})
+    assert not index_attribute_ruler(ruler)  # the ruler's own matcher again
+    assert [t.lemma_ for t in nlp("ok then, fine")] == ["good", "four", "", "four"]
