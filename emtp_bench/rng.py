@@ -28,3 +28,17 @@ def make_rng(seed: int, *keys: object) -> np.random.Generator:
         raise EmtpError(f"seed must be a non-negative integer, got {seed!r}")
     sequence = np.random.SeedSequence([int(seed), *key_entropy(*keys)])
     return np.random.Generator(np.random.PCG64(sequence))
+
+
+def choice_cdf(p: np.ndarray) -> np.ndarray:
+    """The cumulative table ``Generator.choice(n, p=p)`` draws from (``p``: float64
+    probabilities, checked by the caller), for :func:`draw_index`."""
+    cdf = np.asarray(p, dtype=np.float64).cumsum()
+    cdf /= cdf[-1]
+    return cdf
+
+
+def draw_index(rng: np.random.Generator, cdf: np.ndarray) -> int:
+    """``int(rng.choice(len(cdf), p=p))`` for ``cdf = choice_cdf(p)``: the same index from
+    the same one uniform draw, without re-checking ``p`` on every call."""
+    return int(cdf.searchsorted(rng.random(), side="right"))

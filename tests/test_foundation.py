@@ -7,13 +7,15 @@ import os
 import numpy as np
 import pyarrow as pa
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from emtp_bench.errors import EmtpError, InputError, OutputError
 from emtp_bench.io.atomic import atomic_open
 from emtp_bench.io.manifest import Manifest
 from emtp_bench.io.parquet import read_records, read_table, table_bytes, write_records
 from emtp_bench.records.kb import TripleRow
-from emtp_bench.rng import make_rng
+from emtp_bench.rng import choice_cdf, draw_index, make_rng
 
 
 def test_rng_streams_are_reproducible_and_independent():
@@ -117,3 +119,19 @@ def test_manifest_records_and_verifies(tmp_path):
     assert problems[1].startswith("t.parquet: 'bytes' is ")
     assert problems[2].startswith("t.parquet: not a readable Parquet file")
     assert manifest.to_json() == Manifest.read(tmp_path).to_json()
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.integers(1, 5000), min_size=1, max_size=40),
+    st.integers(0, 2**32),
+    st.integers(1, 6),
+)
+def test_draw_index_is_generator_choice_with_p(counts, seed, draws):
+    weights = np.array(counts, dtype=float)
+    p = weights / weights.sum()
+    cdf = choice_cdf(p)
+    a, b = make_rng(seed, "choice"), make_rng(seed, "choice")
+    for _ in range(draws):
+        assert draw_index(a, cdf) == int(b.choice(len(p), p=p))
+    assert a.random() == b.random()  # the streams stay in step

@@ -42,7 +42,7 @@ import numpy as np
 
 from emtp_bench.errors import EmtpError
 from emtp_bench.kb.store import KnowledgeBase
-from emtp_bench.rng import make_rng
+from emtp_bench.rng import choice_cdf, draw_index, make_rng
 from emtp_bench.scenes.fixtures import fixture_of
 from emtp_bench.tasks.language.lexicon import LanguageLexicon, Word, language_lexicon
 from emtp_bench.tasks.language.naming import NameTable, name_table
@@ -475,12 +475,13 @@ class Paraphraser:
 
     # pools ----------------------------------------------------------------------------------
     def _shares(self, words: list[Word]) -> np.ndarray:
-        """Each word's count over the pool's total (the draw's probabilities), once per
-        pool (pools are memoised lists, so the same list comes back)."""
+        """The cumulative table (:func:`~emtp_bench.rng.choice_cdf`) of each word's count
+        over the pool's total (the draw's probabilities), once per pool (pools are
+        memoised lists, so the same list comes back)."""
         found = self._weights.get(id(words))
         if found is None or found[0] is not words:
             weights = np.array([w.count for w in words], dtype=float)
-            found = self._weights[id(words)] = (words, weights / weights.sum())
+            found = self._weights[id(words)] = (words, choice_cdf(weights / weights.sum()))
         return found[1]
 
     def pool(self, slot: str, key: str) -> list[Word]:
@@ -670,7 +671,7 @@ class Paraphraser:
                 words = self.pool(slot, key)
             else:
                 words = self.noun_pool(slot, key, scene)
-            word = words[int(rng.choice(len(words), p=self._shares(words)))]
+            word = words[draw_index(rng, self._shares(words))]
             subs.append(Substitution(slot, key, word.phrase, word.source))
             return word.phrase
 
