@@ -11,12 +11,14 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sim_scenes import make_scene, obj, rect
 from tiny_build import SPLITS, tiny_build
 
 import emtp_bench
 from emtp_bench.episodes.chains import build_chains
-from emtp_bench.episodes.placement import LEVELS, placer
+from emtp_bench.episodes.placement import LEVELS, _spread, _spread_reference, placer
 from emtp_bench.episodes.routes import Routes
 from emtp_bench.scoring.split import SplitData
 from emtp_bench.sim.actions import STOP, parse_action
@@ -237,3 +239,18 @@ def test_episode_ids_are_unique_across_splits(dataset, splits):
     assignment = json.loads((dataset / "splits.json").read_text())
     for split, (_data, episodes, _t, _d) in splits.items():
         assert {assignment[r["scene_id"]] for r in episodes.values()} == {split}
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 14), st.integers(0, 14)), min_size=1, max_size=40, unique=True
+    ),
+    st.integers(1, 5),
+    st.sampled_from(sorted({g for level in LEVELS for g in level})),
+    st.integers(0, 2**32),
+)
+def test_spread_matches_its_reference(cells, n, gap, seed):
+    centres = np.array(cells, dtype=np.float64) * GRID
+    order = np.random.default_rng(seed).permutation(len(cells))
+    assert _spread(centres, order, n, gap) == _spread_reference(centres, order, n, gap)

@@ -84,7 +84,58 @@ def candidate_cells(
 def _spread(centres: np.ndarray, order: np.ndarray, n: int, gap: float) -> list[int] | None:
     """``n`` cells of ``order`` pairwise more than ``gap`` apart: the greedy pick over
     ``order`` if it succeeds, else the first set found depth-first in that order (with
-    ``C`` candidates: an ``C x C`` distance table and at most ``C ** (n - 1)`` masks)."""
+    ``C`` candidates: an ``C x C`` distance table and at most ``C ** (n - 1)`` masks).
+    ``centres``: (cells, 2) metres."""
+    points = centres[order]
+    picked = _greedy(points, n, gap)
+    if picked is not None:
+        return [int(order[k]) for k in picked]
+    found = _depth_first(points, n, gap)
+    return None if found is None else [int(order[k]) for k in found]
+
+
+def _greedy(points: np.ndarray, n: int, gap: float) -> list[int] | None:
+    """Indices of the first ``n`` points (metres), in order, each more than ``gap`` from
+    those taken before it; None if fewer remain."""
+    allowed = np.ones(len(points), dtype=bool)
+    picked: list[int] = []
+    k = 0
+    while len(picked) < n:
+        rest = np.flatnonzero(allowed[k:])
+        if not rest.size:
+            return None
+        k += int(rest[0])
+        picked.append(k)
+        allowed &= np.hypot(points[:, 0] - points[k, 0], points[:, 1] - points[k, 1]) > gap
+        k += 1
+    return picked
+
+
+def _depth_first(points: np.ndarray, n: int, gap: float) -> list[int] | None:
+    """The first ``n`` indices of ``points`` (metres) pairwise more than ``gap`` apart in
+    depth-first order, or None."""
+    diff = points[:, None, :] - points[None, :, :]
+    far = np.hypot(diff[..., 0], diff[..., 1]) > gap
+    later = np.triu(np.ones((len(points), len(points)), dtype=bool), 1)
+
+    def search(allowed: np.ndarray, picked: list[int]) -> list[int] | None:
+        if len(picked) == n:
+            return picked
+        if np.count_nonzero(allowed) < n - len(picked):
+            return None
+        for k in np.flatnonzero(allowed):
+            found = search(allowed & far[k] & later[k], [*picked, int(k)])
+            if found is not None:
+                return found
+        return None
+
+    return search(np.ones(len(points), dtype=bool), [])
+
+
+def _spread_reference(
+    centres: np.ndarray, order: np.ndarray, n: int, gap: float
+) -> list[int] | None:
+    """:func:`_spread` with the greedy pick tested pair by pair (the plain definition)."""
     chosen: list[int] = []
     for cell in order:
         if all(np.hypot(*(centres[cell] - centres[o])) > gap for o in chosen):
