@@ -122,3 +122,33 @@ def test_ruler_index_refuses_patterns_it_does_not_read():
     ruler.add([[{"LENGTH": 4}]], {"LEMMA": "four"})
     assert not index_attribute_ruler(ruler)  # the ruler's own matcher again
     assert [t.lemma_ for t in nlp("ok then, fine")] == ["good", "four", "", "four"]
+
+
+def _lemmas_both_ways(texts):
+    """Lemmas of ``texts`` from the pipeline (the memo) and from spaCy's own lemmatizer."""
+    from emtp_bench.nlp import LemmaMemo, load_english
+
+    nlp = load_english().nlp
+    lemmatizer = nlp.get_pipe("lemmatizer")
+    assert isinstance(lemmatizer.pipe.__self__, LemmaMemo)
+    fast = [[t.lemma_ for t in doc] for doc in nlp.pipe(texts)]
+    plain = [
+        [t.lemma_ for t in type(lemmatizer).__call__(lemmatizer, doc)]
+        for doc in nlp.pipe(texts, disable=["lemmatizer"])
+    ]
+    return fast, plain
+
+
+def test_lemma_memo_matches_spacy_on_sentences():
+    pytest.importorskip("spacy")
+    fast, plain = _lemmas_both_ways(RULER_SENTENCES)
+    assert fast == plain
+    assert "be" in fast[1] and "go" in fast[2]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.lists(st.sampled_from(RULER_WORDS), max_size=14), min_size=1, max_size=8))
+def test_lemma_memo_matches_spacy_on_random_word_strings(sentences):
+    pytest.importorskip("spacy")
+    fast, plain = _lemmas_both_ways([" ".join(words) for words in sentences])
+    assert fast == plain
