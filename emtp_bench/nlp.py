@@ -131,9 +131,11 @@ def index_attribute_ruler(ruler) -> bool:
     own matcher when a pattern tests what the index does not read. Returns whether the
     index is used; call it again after adding patterns."""
     ruler.__dict__.pop("match", None)
+    ruler.__dict__.pop("set_annotations", None)
     index = RulerIndex.of(ruler)
     if index is not None:
         ruler.match = index.match
+        ruler.set_annotations = index.set_annotations
     return index is not None
 
 
@@ -145,10 +147,13 @@ class RulerIndex:
     holds depends on the token's values of them alone: the tests passed by each distinct
     feature row are computed once and kept. :meth:`match` returns what
     ``AttributeRuler.match`` returns, in microseconds instead of about a millisecond per
-    doc (spaCy's matcher tries every pattern on every token)."""
+    doc (spaCy's matcher tries every pattern on every token); :meth:`set_annotations`
+    sets the matches' attributes as the ruler does."""
 
     def __init__(self, ruler, tests: list[tuple[int, Callable]], patterns: list[tuple]):
         self.strings = ruler.vocab.strings
+        self.attrs = ruler.attrs  # per rule, as the ruler normalised them
+        self.indices = ruler.indices  # per rule: the token of a match that takes them
         self.tests = tests  # (column of RULER_ATTRS, predicate on its value)
         self.singles = [(r, k, ids[0]) for r, k, ids in patterns if len(ids) == 1]
         self.longer = [p for p in patterns if len(p[2]) > 1]  # (rule, key, tests per token)
@@ -177,6 +182,8 @@ class RulerIndex:
                             tests.append(check)
                         found.add(ids[name])
                     tokens.append(frozenset(found))
+                if not -len(tokens) <= ruler.indices[rule] < len(tokens):
+                    return None  # spaCy's own set_annotations reports it
                 patterns.append((rule, key, tuple(tokens)))
         return cls(ruler, tests, patterns)
 
@@ -219,6 +226,15 @@ class RulerIndex:
                     out.append((rule, key, start, end))
         out.sort()
         return out
+
+    def set_annotations(self, doc, matches: list[tuple[int, int, int, int]]) -> None:
+        """``AttributeRuler.set_annotations``: each match's token takes its rule's
+        attributes, in match order (without a ``Span`` per match)."""
+        from spacy.tokens._retokenize import set_token_attrs
+
+        for rule, _key, start, end in matches:
+            index = self.indices[rule]
+            set_token_attrs(doc[start + index if index >= 0 else end + index], self.attrs[rule])
 
 
 def memoise_lemmatizer(lemmatizer) -> bool:

@@ -152,3 +152,36 @@ def test_lemma_memo_matches_spacy_on_random_word_strings(sentences):
     pytest.importorskip("spacy")
     fast, plain = _lemmas_both_ways([" ".join(words) for words in sentences])
     assert fast == plain
+
+
+def _arrays_both_ways(texts):
+    """Token arrays (tags, morphology, lemmas, dependencies) of ``texts`` from the
+    pipeline, and from spaCy's own attribute ruler and lemmatizer."""
+    from spacy.attrs import DEP, HEAD, LEMMA, MORPH, POS, TAG
+    from spacy.pipeline import AttributeRuler
+
+    from emtp_bench.nlp import load_english
+
+    nlp = load_english().nlp
+    ruler, lemmatizer = nlp.get_pipe("attribute_ruler"), nlp.get_pipe("lemmatizer")
+    attrs = [POS, TAG, MORPH, LEMMA, DEP, HEAD]
+    fast = [doc.to_array(attrs).tolist() for doc in nlp.pipe(texts)]
+    plain = []
+    for doc in nlp.pipe(texts, disable=["attribute_ruler", "lemmatizer"]):
+        AttributeRuler.set_annotations(ruler, doc, AttributeRuler.match(ruler, doc))
+        plain.append(type(lemmatizer).__call__(lemmatizer, doc).to_array(attrs).tolist())
+    return fast, plain
+
+
+def test_pipeline_annotations_match_spacy_on_sentences():
+    pytest.importorskip("spacy")
+    fast, plain = _arrays_both_ways(RULER_SENTENCES)
+    assert fast == plain
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.lists(st.sampled_from(RULER_WORDS), max_size=14), min_size=1, max_size=8))
+def test_pipeline_annotations_match_spacy_on_random_word_strings(sentences):
+    pytest.importorskip("spacy")
+    fast, plain = _arrays_both_ways([" ".join(words) for words in sentences])
+    assert fast == plain
