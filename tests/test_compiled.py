@@ -256,3 +256,37 @@ def test_compiled_plans_equal_the_reference(case):
         except ExpertError as err:
             plans.append(str(err))
     assert plans[0] == plans[1]
+
+
+def _same_interaction_poses(scene) -> None:
+    from emtp_bench.scenes.geometry import (
+        with_interaction_poses,
+        with_interaction_poses_reference,
+    )
+
+    fast, plain = with_interaction_poses(scene), with_interaction_poses_reference(scene)
+    assert [(o.poses, o.recorded_poses) for o in fast.objects] == [
+        (o.poses, o.recorded_poses) for o in plain.objects
+    ]
+    assert fast.unreachable == plain.unreachable
+
+
+def test_interaction_poses_equal_the_reference_on_procedural_rooms_and_houses():
+    from emtp_bench.kb.store import KnowledgeBase
+    from emtp_bench.scenes.house import compose_houses
+    from emtp_bench.scenes.procedural import generate_room
+
+    kb = KnowledgeBase.bundled()
+    kinds = ("kitchen", "living_room", "bedroom", "bathroom")
+    rooms = [generate_room(kb, kinds[k % 4], 3, k // 4) for k in range(12)]
+    for scene in [*rooms, *compose_houses(rooms, 2, 5)]:
+        _same_interaction_poses(scene)
+
+
+@pytest.mark.alfred
+def test_interaction_poses_equal_the_reference_on_the_120_floor_plans(alfred_root):
+    from emtp_bench.scenes.thor import import_floor_plans
+
+    scenes, _coverage = import_floor_plans(alfred_root, BadInputPolicy("error"))
+    for scene in scenes:
+        _same_interaction_poses(scene)

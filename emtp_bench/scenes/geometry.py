@@ -21,6 +21,7 @@ import dataclasses
 
 import numpy as np
 
+from emtp_bench.scenes import visibility
 from emtp_bench.scenes.model import ObjectInstance, Pose, Scene
 from emtp_bench.scenes.sight import (
     CELL_UM,
@@ -44,6 +45,7 @@ __all__ = [
     "poses_in_range",
     "visibility_matrix",
     "with_interaction_poses",
+    "with_interaction_poses_reference",
 ]
 
 INTERACTION_DISTANCE = 1.5  # metres (AI2-THOR visibilityDistance)
@@ -124,12 +126,24 @@ def interaction_poses(scene_cells: np.ndarray, sight: SightGrid, obj: ObjectInst
 
 def with_interaction_poses(scene: Scene) -> Scene:
     """The scene with every instance's poses set to geometric poses plus its recorded ones
-    (those on navigable cells), and ``unreachable`` listing instances left without a pose."""
+    (those on navigable cells), and ``unreachable`` listing instances left without a pose.
+    The (cell, heading, instance) pairs come from the compiled
+    :func:`emtp_bench.scenes.visibility.pair_visibility`, equal to :func:`pair_visibility`."""
+    return _with_poses(scene, visibility.pair_visibility)
+
+
+def with_interaction_poses_reference(scene: Scene) -> Scene:
+    """:func:`with_interaction_poses` with the numpy :func:`pair_visibility`."""
+    return _with_poses(scene, pair_visibility)
+
+
+def _with_poses(scene: Scene, seen) -> Scene:
+    """:func:`with_interaction_poses` with ``seen`` as the pair visibility."""
     sight = SightGrid(scene.footprint)
     cells = scene.cells
     navigable = {(int(i), int(j)) for i, j in cells.tolist()}
     targets = np.array([[o.x, o.z] for o in scene.objects], dtype=np.float64).reshape(-1, 2)
-    mask = pair_visibility(cells, sight, targets, INTERACTION_DISTANCE)
+    mask = seen(cells, sight, targets, INTERACTION_DISTANCE)
     pose_table = [[Pose(int(i), int(j), h) for h in HEADINGS] for i, j in cells.tolist()]
     objects = []
     unreachable = []
