@@ -90,7 +90,10 @@ class Knowledge:
     def memo(self) -> dict:
         """A cache for values derived from this knowledge, emptied whenever ``rev`` or
         :meth:`map_explored` changes."""
-        key = (self.rev, self.map_explored())
+        unexplored = self._unexplored
+        if unexplored is None:
+            unexplored = self.unexplored_count()
+        key = (self.rev, unexplored <= EXPLORED_CELLS_LEFT)
         if key != self._memo_key:
             self._memo = {}
             self._memo_key = key
@@ -203,7 +206,10 @@ class Knowledge:
         return self._gains
 
     def map_explored(self) -> bool:
-        return self.unexplored_count() <= EXPLORED_CELLS_LEFT
+        unexplored = self._unexplored
+        if unexplored is None:
+            unexplored = self.unexplored_count()
+        return unexplored <= EXPLORED_CELLS_LEFT
 
     def unexplored_nav_cells(self) -> np.ndarray:
         """Navigable cells not yet observed (cell indices)."""

@@ -30,8 +30,12 @@ from reference_agents.knowledge import Knowledge
 MESSAGE_LIMIT = MESSAGE_LENGTH  # what the environment delivers
 
 
-def _dump(body: dict[str, Any]) -> str:
-    return json.dumps(body, separators=(",", ":"))
+_COMPACT = json.JSONEncoder(separators=(",", ":"))  # what json.dumps(separators=...) builds
+
+
+def _dump(body: Any) -> str:
+    """``json.dumps(body, separators=(",", ":"))``, with one encoder made once."""
+    return _COMPACT.encode(body)
 
 
 class Outbox:

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from emtp_bench.sim.actions import INTERACTIONS, MOVE_AHEAD, PICKUP, Action
 from reference_agents.decomposition import TaskModel
 from reference_agents.knowledge import Knowledge
@@ -96,7 +94,7 @@ class Perception:
         visible = obs["visible"]  # 0/1 per instance
         types = self.table.types
         seen, gone = k.seen, k.gone
-        for obj in np.flatnonzero(visible).tolist():
+        for obj in visible.nonzero()[0].tolist():
             if obj in seen and obj not in gone:
                 continue  # nothing new (see() would change nothing)
             if k.see(obj, step) and self.comm and types[obj] in self.relevant:

@@ -474,6 +474,8 @@ def split_move(agent: str, action: Any, message_kind: str) -> tuple[int, Any]:
     """(integer move, raw message or None) of an integer action or a mapping with the keys
     ``"action"`` and optionally ``"message"``; ``message_kind`` names the message's type in
     the error."""
+    if type(action) is int:
+        return action, None
     message = None
     move = action
     if isinstance(action, Mapping):
