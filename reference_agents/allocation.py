@@ -410,6 +410,22 @@ class Allocator:
         return {a: (q[0] if q else None) for a, q in queues.items()}
 
     def _random(self, labels: list[str], agents: Sequence[int], step: int) -> dict[int, str | None]:
+        """Random's assignment at ``step``: the draws of :meth:`_random_reference`, kept
+        by their sizes (the agents of a team draw the same ones)."""
+        if not labels:
+            return {a: None for a in agents}
+        order, perm, extra = random_draws(self.seed, step, len(agents), len(labels))
+        out: dict[int, str | None] = {}
+        for n, i in enumerate(order):
+            out[agents[i]] = (
+                labels[perm[n]] if n < len(perm) else labels[perm[extra[n - len(perm)]]]
+            )
+        return out
+
+    def _random_reference(
+        self, labels: list[str], agents: Sequence[int], step: int
+    ) -> dict[int, str | None]:
+        """:meth:`_random` drawing from a fresh generator (its plain definition)."""
         if not labels:
             return {a: None for a in agents}
         rng = np.random.default_rng([self.seed, step])
@@ -419,3 +435,26 @@ class Allocator:
         for n, a in enumerate(order):
             out[a] = jobs[n] if n < len(jobs) else jobs[int(rng.integers(len(jobs)))]
         return out
+
+
+_DRAWS: dict[tuple[int, int, int, int], tuple[list[int], list[int], list[int]]] = {}
+DRAWS_KEPT = 4096  # (seed, step, agents, labels) draws remembered
+
+
+def random_draws(
+    seed: int, step: int, n_agents: int, n_labels: int
+) -> tuple[list[int], list[int], list[int]]:
+    """The generator ``default_rng([seed, step])``'s draws for random allocation: the
+    agents' order, the labels' order and the extra label picks (positions in the labels'
+    order) of the agents beyond the labels; remembered, so callers must not modify them."""
+    key = (seed, step, n_agents, n_labels)
+    found = _DRAWS.get(key)
+    if found is None:
+        rng = np.random.default_rng([seed, step])
+        order = rng.permutation(n_agents).tolist()
+        perm = rng.permutation(n_labels).tolist()
+        extra = [int(rng.integers(n_labels)) for _ in range(n_agents - n_labels)]
+        if len(_DRAWS) >= DRAWS_KEPT:
+            _DRAWS.clear()
+        found = _DRAWS[key] = (order, perm, extra)
+    return found

@@ -169,6 +169,7 @@ class AgentController:
         self.job: str | None = None
         self.receptacle: str | None = None
         self.stopped = False
+        self.acting = index in setup.active
 
     # ------------------------------------------------------------------------------------
     def act(self, obs: dict[str, Any], step: int) -> tuple[int, str | None]:
@@ -209,7 +210,7 @@ class AgentController:
 
     # decisions ----------------------------------------------------------------------------
     def _decide(self, obs: dict[str, Any], state: int, held: int, step: int) -> Action:
-        if self.i not in self.setup.active:
+        if not self.acting:
             self.job = None
             return Action(STOP)
         self.motion.want = -1

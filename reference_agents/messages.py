@@ -115,6 +115,35 @@ def decode(text: str) -> dict[str, Any] | None:
     return body
 
 
+_SENDERS: dict[str, tuple[tuple[int, dict[str, Any]], ...]] = {}
+
+
+def senders(text: str) -> tuple[tuple[int, dict[str, Any]], ...]:
+    """(sender index, decoded body) of each readable message of an inbox text (a JSON
+    object by agent name ``agent_<i>``), in the inbox's order; remembered by text like
+    :func:`decode`, so callers must not modify the bodies."""
+    found = _SENDERS.get(text)
+    if found is None:
+        found = tuple(_senders(decode(text) or {}))
+        if len(_SENDERS) >= DECODED_KEPT:
+            _SENDERS.clear()
+        _SENDERS[text] = found
+    return found
+
+
+def _senders(inbox: dict[str, Any]) -> list[tuple[int, dict[str, Any]]]:
+    out = []
+    for name, message in inbox.items():
+        try:
+            sender = int(str(name).rsplit("_", 1)[1])
+        except (IndexError, ValueError):
+            continue
+        body = decode(message) if isinstance(message, str) else None
+        if body is not None:
+            out.append((sender, body))
+    return out
+
+
 def apply(
     knowledge: Knowledge, sender: int, body: dict[str, Any], step: int, keep_puts: bool = False
 ) -> None:

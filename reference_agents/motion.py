@@ -194,10 +194,16 @@ class Motion:
         """The first of MoveAhead, RotateLeft, RotateRight that lowers ``field`` from
         ``d`` at ``state`` by one (None if none does)."""
         w = self.world
-        for action, table in ((_AHEAD, w.ahead), (_LEFT, w.left), (_RIGHT, w.right)):
-            t = table[state]
-            if t >= 0 and int(field[t]) == d - 1:
-                return action
+        lower = d - 1
+        t = w.ahead[state]
+        if t >= 0 and field[t] == lower:  # integer fields: as int(field[t]) == d - 1
+            return _AHEAD
+        t = w.left[state]
+        if t >= 0 and field[t] == lower:
+            return _LEFT
+        t = w.right[state]
+        if t >= 0 and field[t] == lower:
+            return _RIGHT
         return None
 
     def unstick(self, state: int, blocked: set[int]) -> Action:

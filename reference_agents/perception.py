@@ -20,7 +20,7 @@ from typing import Any
 from emtp_bench.sim.actions import INTERACTIONS, MOVE_AHEAD, PICKUP, Action
 from reference_agents.decomposition import TaskModel
 from reference_agents.knowledge import Knowledge
-from reference_agents.messages import Outbox, apply, decode
+from reference_agents.messages import Outbox, apply, senders
 from reference_agents.motion import Motion
 from reference_agents.prior import InstanceTable
 
@@ -112,16 +112,7 @@ class Perception:
     def read_messages(self, text: str, step: int) -> None:
         """Fold the teammates' messages (a JSON object by agent name) and the agent's own
         last message into the knowledge."""
-        inbox = decode(text) or {}
-        bodies: dict[int, dict[str, Any]] = {}
-        for name, message in inbox.items():
-            try:
-                sender = int(str(name).rsplit("_", 1)[1])
-            except (IndexError, ValueError):
-                continue
-            body = decode(message) if isinstance(message, str) else None
-            if body is not None and sender != self.i:
-                bodies[sender] = body
+        bodies = {sender: body for sender, body in senders(text) if sender != self.i}
         if self.pending_own is not None:
             bodies[self.i] = self.pending_own
             self.pending_own = None

@@ -19,6 +19,7 @@ from emtp_bench.pipeline.recipe import load_recipe
 from emtp_bench.policy import SplitEpisodes, run_episode, submission_text
 from emtp_bench.scoring.score import score
 from emtp_bench.testing import AgentCheckError, check_agent
+from reference_agents.allocation import Allocator
 from reference_agents.cli import cli
 from reference_agents.instruction import parse_rules
 from reference_agents.messages import MESSAGE_LIMIT, Outbox
@@ -221,6 +222,22 @@ def test_pack_fills_messages_as_its_plain_definition(events, gone, seen, base, j
             list(plain.events),
             list(plain.gone),
             list(plain.seen),
+        )
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=st.integers(min_value=0, max_value=2**32 - 1),
+    step=st.integers(min_value=0, max_value=500),
+    agents=st.lists(st.integers(min_value=0, max_value=5), min_size=1, max_size=5, unique=True),
+    n_labels=st.integers(min_value=0, max_value=8),
+)
+def test_random_allocation_equals_its_plain_definition(seed, step, agents, n_labels) -> None:
+    labels = [f"c{c}" for c in range(n_labels)]
+    allocator = Allocator("random", seed)
+    for _ in range(2):  # the second call reads the kept draws
+        assert allocator._random(labels, agents, step) == allocator._random_reference(
+            labels, agents, step
         )
 
 
