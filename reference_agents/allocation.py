@@ -100,7 +100,7 @@ def open_jobs(
     when the implicit slots take ``slots`` (kept in the knowledge's memo until it changes;
     callers must not modify the lists)."""
     memo = knowledge.memo()
-    key = ("jobs", task, slots, me)
+    key = ("jobs", task.memo_key, slots, me)
     found = memo.get(key)
     if found is None:
         found = _open_jobs(task, knowledge, slots, me)

@@ -117,7 +117,7 @@ def chain_costs(
     """The :class:`ChainCosts` of a chain, kept in the knowledge's memo until it changes
     (its pools and remembered costs follow from what the knowledge holds then)."""
     memo = knowledge.memo()
-    key = ("chain_costs", task, receptacles, slot)
+    key = ("chain_costs", task.memo_key, receptacles, slot)
     found = memo.get(key)
     if found is None:
         found = ChainCosts(task, knowledge, receptacles, slot=slot)

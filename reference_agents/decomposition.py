@@ -28,6 +28,7 @@ now; :meth:`TaskModel.slot_of` maps a chain to its slot.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 
 from emtp_bench.kb.store import KnowledgeBase
@@ -57,18 +58,24 @@ class TaskModel:
     act_code: int
     slot_rankings: tuple[tuple[str, ...], ...] = ()  # Type IV: each object's own candidates
 
-    @property
+    @functools.cached_property
     def processing(self) -> bool:
         return self.act_code != PUT
 
-    @property
+    @functools.cached_property
     def tidy(self) -> bool:
         """Type IV: one implicit slot per object."""
         return self.task_type == "IV"
 
-    @property
+    @functools.cached_property
     def n_slots(self) -> int:
         return len(self.objects) if self.tidy else 1
+
+    @functools.cached_property
+    def memo_key(self) -> str:
+        """The fields written out (equal exactly when the tasks are equal), what memo keys
+        hold for the task: a string keeps its hash, so a lookup calls no ``__hash__``."""
+        return repr(tuple(getattr(self, f.name) for f in fields(self)))
 
     def slot_of(self, chain: int) -> int:
         """The implicit slot chain ``chain`` acts on."""
@@ -214,6 +221,8 @@ class Decomposer:
         self.kind = kind
         self.task = task
         self.oracle = tuple(tuple(s) for s in oracle)
+        self._slots_key = ("slots", kind, task.memo_key, self.oracle)
+        self._final_key = ("final", kind, task.memo_key, self.oracle)
 
     def _key(self, knowledge: Knowledge, rank: int, rtype: str, slot: int) -> tuple[int, int]:
         held = self.task.slot_object(slot)
@@ -229,7 +238,7 @@ class Decomposer:
         """The receptacle types every slot may use now (see :meth:`receptacles`); kept in
         the knowledge's memo until it changes."""
         memo = knowledge.memo()
-        key = ("slots", self.kind, self.task, self.oracle)
+        key = self._slots_key
         slots = memo.get(key)
         if slots is None:
             slots = tuple(self.receptacles(knowledge, s) for s in range(self.task.n_slots))
@@ -264,7 +273,7 @@ class Decomposer:
     def final(self, knowledge: Knowledge) -> bool:
         """True when no slot's choice can change any more (memoised like :meth:`slots`)."""
         memo = knowledge.memo()
-        key = ("final", self.kind, self.task, self.oracle)
+        key = self._final_key
         done = memo.get(key)
         if done is None:
             done = all(self._final(knowledge, s) for s in range(self.task.n_slots))

@@ -177,8 +177,9 @@ class Knowledge:
 
     # queries -----------------------------------------------------------------------------
     def unexplored_count(self) -> int:
+        """Observable footprint cells not explored yet (counted on the bit sets)."""
         if self._unexplored is None:
-            self._unexplored = int(np.count_nonzero(self.prior.observable & ~self.explored))
+            self._unexplored = (self.prior.observable_bits & ~self.explored_bits).bit_count()
         return self._unexplored
 
     def view_gains(self) -> np.ndarray:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 from collections import deque
+from json.encoder import c_make_encoder, encode_basestring_ascii  # type: ignore[attr-defined]
 from typing import Any
 
 from emtp_bench.sim.env import MESSAGE_LENGTH
@@ -31,11 +32,27 @@ MESSAGE_LIMIT = MESSAGE_LENGTH  # what the environment delivers
 
 
 _COMPACT = json.JSONEncoder(separators=(",", ":"))  # what json.dumps(separators=...) builds
+# the C encoder such an encoder makes on every call, made once (None without the C module);
+# no circular check, as messages are built of fresh ints, strings and lists
+_ITERENCODE = (
+    None
+    if c_make_encoder is None
+    else c_make_encoder(
+        None, _COMPACT.default, encode_basestring_ascii, None, ":", ",", False, False, True
+    )
+)
 
 
 def _dump(body: Any) -> str:
-    """``json.dumps(body, separators=(",", ":"))``, with one encoder made once."""
-    return _COMPACT.encode(body)
+    """``json.dumps(body, separators=(",", ":"))`` of a message's body or list."""
+    if _ITERENCODE is None:
+        return _COMPACT.encode(body)
+    return "".join(_ITERENCODE(body, 0))
+
+
+def _dump_reference(body: Any) -> str:
+    """:func:`_dump` as ``json.dumps`` writes it (its plain definition)."""
+    return json.dumps(body, separators=(",", ":"))
 
 
 class Outbox:

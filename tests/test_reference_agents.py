@@ -22,7 +22,7 @@ from emtp_bench.testing import AgentCheckError, check_agent
 from reference_agents.allocation import Allocator
 from reference_agents.cli import cli
 from reference_agents.instruction import parse_rules
-from reference_agents.messages import MESSAGE_LIMIT, Outbox
+from reference_agents.messages import MESSAGE_LIMIT, Outbox, _dump, _dump_reference
 from reference_agents.orderings import CLAIMS, orderings_table, tally
 from reference_agents.registry import LISTED, UnknownAgentError, parse_agent
 from reference_agents.runner import run_many, run_split
@@ -225,6 +225,19 @@ def test_pack_fills_messages_as_its_plain_definition(events, gone, seen, base, j
         )
 
 
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(), inner, max_size=5),
+    max_leaves=20,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=json_values)
+def test_message_dump_equals_json_dumps(value) -> None:
+    assert _dump(value) == _dump_reference(value)
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     seed=st.integers(min_value=0, max_value=2**32 - 1),
@@ -382,6 +395,7 @@ def test_gains_kept_up_to_date_equal_the_plain_counts() -> None:
         plain = prior.view @ unexplored
         kept = knowledge.view_gains()
         assert np.array_equal(kept, plain)
+        assert knowledge.unexplored_count() == int(np.count_nonzero(unexplored))
         dist = np.arange(len(plain), dtype=np.float64) % 7 + 3.0
         assert np.array_equal(kept / dist, plain / dist)  # the same scores
         for target in rng.integers(0, prior.grid.n_states, 5).tolist():
