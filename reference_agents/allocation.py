@@ -196,18 +196,14 @@ def cost_matrix(
         return chains[slot]
 
     costs = np.zeros((len(agents), len(jobs)), dtype=np.float64)
-    unexplored = knowledge.unexplored_nav_cells()
     locked = {
         j.status.instance for j in jobs if j.status is not None and j.status.holder is not None
     }
-    rows = {a: prior.dist[knowledge.agent_state[a] >> 2] for a in range(len(knowledge.agent_state))}
+    cells = [s >> 2 for s in knowledge.agent_state]
+    rows = {a: prior.dist[cell] for a, cell in enumerate(cells)}
 
-    def unknown_of(drow: np.ndarray) -> float:
-        if not unexplored.size:
-            return HOPELESS
-        reach = drow[unexplored]
-        reach = reach[reach < INF]
-        return float(reach.mean()) if reach.size else HOPELESS
+    def unknown_of(a: int) -> float:
+        return unknown_cost(knowledge, cells[a])
 
     def pick_cost(drow: np.ndarray, job: Job, unknown: float) -> float:
         otype = task.objects[job.chain]
@@ -228,11 +224,11 @@ def cost_matrix(
         chain = chain_of(job.chain)
         pool = chain.r_pool if job.status.stage == "act" else chain.p_pool
         cost, _ = chain.best_target(drow, pool, then_put)
-        return unknown_of(drow) if cost >= INF else cost
+        return unknown_of(holder) if cost >= INF else cost
 
     for row, a in enumerate(agents):
         drow = rows[a]
-        unknown = unknown_of(drow)
+        unknown = unknown_of(a)
         held = knowledge.agent_held[a]
         held_type = knowledge.table.types[held] if held >= 0 else None
         for col, job in enumerate(jobs):
@@ -250,6 +246,28 @@ def cost_matrix(
                 cost = INF  # the carrier will be done sooner than a second instance
             costs[row, col] = cost
     return costs
+
+
+def unknown_cost(knowledge: Knowledge, cell: int) -> float:
+    """Moves from ``cell`` to an unexplored navigable cell, on average over the reachable
+    ones (HOPELESS if none); kept until cells are newly explored."""
+    memo = knowledge.explored_memo()
+    key = ("unknown", cell)
+    value = memo.get(key)
+    if value is None:
+        unexplored = memo.get("unexplored")
+        if unexplored is None:
+            unexplored = memo["unexplored"] = knowledge.unexplored_nav_cells()
+        value = memo[key] = _unknown_cost(knowledge, cell, unexplored)
+    return value
+
+
+def _unknown_cost(knowledge: Knowledge, cell: int, unexplored: np.ndarray) -> float:
+    if not unexplored.size:
+        return HOPELESS
+    reach = knowledge.prior.dist[cell][unexplored]
+    reach = reach[reach < INF]
+    return float(reach.mean()) if reach.size else HOPELESS
 
 
 def _locked(jobs: Sequence[Job]) -> set[int]:

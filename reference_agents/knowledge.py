@@ -76,6 +76,9 @@ class Knowledge:
         self._memo: dict = {}
         self._memo_key: tuple[int, bool] = (-1, False)
         self._knows: dict[str, bool] = {}
+        self.looks = 0  # bumped whenever cells are newly explored
+        self._explored_memo: dict = {}
+        self._explored_memo_looks = 0
         self._knows_rev = -1
 
     def reveal(self, types: Iterable[str]) -> None:
@@ -99,6 +102,14 @@ class Knowledge:
             self._memo_key = key
         return self._memo
 
+    def explored_memo(self) -> dict:
+        """A cache for values derived from the explored cells alone, emptied whenever
+        cells are newly explored."""
+        if self._explored_memo_looks != self.looks:
+            self._explored_memo = {}
+            self._explored_memo_looks = self.looks
+        return self._explored_memo
+
     # perception --------------------------------------------------------------------------
     def look(self, state: int) -> None:
         """Mark what is seen from pose ``state`` as explored."""
@@ -110,6 +121,7 @@ class Knowledge:
             self.explored_bits |= row
             self.explored[self.prior.seen_from(state)] = True
             self._unexplored = None
+            self.looks += 1
 
     def see(self, k: int, step: int) -> bool:
         """Record instance ``k`` as seen; True if it is new."""

@@ -94,11 +94,13 @@ class Perception:
         visible = obs["visible"]  # 0/1 per instance
         types = self.table.types
         seen, gone = k.seen, k.gone
-        for obj in visible.nonzero()[0].tolist():
-            if obj in seen and obj not in gone:
-                continue  # nothing new (see() would change nothing)
-            if k.see(obj, step) and self.comm and types[obj] in self.relevant:
-                self.outbox.seen.append(obj)
+        shown = visible.nonzero()[0].tolist()
+        if not (gone.isdisjoint(shown) and all(map(seen.__contains__, shown))):
+            for obj in shown:
+                if obj in seen and obj not in gone:
+                    continue  # nothing new (see() would change nothing)
+                if k.see(obj, step) and self.comm and types[obj] in self.relevant:
+                    self.outbox.seen.append(obj)
         row = self.table.visibility[state]
         for t in self.task.objects:
             for obj in k.seen_types.get(t, ()):
