@@ -100,7 +100,7 @@ def open_jobs(
     when the implicit slots take ``slots`` (kept in the knowledge's memo until it changes;
     callers must not modify the lists)."""
     memo = knowledge.memo()
-    key = ("jobs", task, slots, me)
+    key = ("jobs", task.memo_key, slots, me)
     found = memo.get(key)
     if found is None:
         found = _open_jobs(task, knowledge, slots, me)
@@ -196,18 +196,14 @@ def cost_matrix(
         return chains[slot]
 
     costs = np.zeros((len(agents), len(jobs)), dtype=np.float64)
-    unexplored = knowledge.unexplored_nav_cells()
     locked = {
         j.status.instance for j in jobs if j.status is not None and j.status.holder is not None
     }
-    rows = {a: prior.dist[knowledge.agent_state[a] >> 2] for a in range(len(knowledge.agent_state))}
+    cells = [s >> 2 for s in knowledge.agent_state]
+    rows = {a: prior.dist[cell] for a, cell in enumerate(cells)}
 
-    def unknown_of(drow: np.ndarray) -> float:
-        if not unexplored.size:
-            return HOPELESS
-        reach = drow[unexplored]
-        reach = reach[reach < INF]
-        return float(reach.mean()) if reach.size else HOPELESS
+    def unknown_of(a: int) -> float:
+        return unknown_cost(knowledge, cells[a])
 
     def pick_cost(drow: np.ndarray, job: Job, unknown: float) -> float:
         otype = task.objects[job.chain]
@@ -228,11 +224,11 @@ def cost_matrix(
         chain = chain_of(job.chain)
         pool = chain.r_pool if job.status.stage == "act" else chain.p_pool
         cost, _ = chain.best_target(drow, pool, then_put)
-        return unknown_of(drow) if cost >= INF else cost
+        return unknown_of(holder) if cost >= INF else cost
 
     for row, a in enumerate(agents):
         drow = rows[a]
-        unknown = unknown_of(drow)
+        unknown = unknown_of(a)
         held = knowledge.agent_held[a]
         held_type = knowledge.table.types[held] if held >= 0 else None
         for col, job in enumerate(jobs):
@@ -250,6 +246,28 @@ def cost_matrix(
                 cost = INF  # the carrier will be done sooner than a second instance
             costs[row, col] = cost
     return costs
+
+
+def unknown_cost(knowledge: Knowledge, cell: int) -> float:
+    """Moves from ``cell`` to an unexplored navigable cell, on average over the reachable
+    ones (HOPELESS if none); kept until cells are newly explored."""
+    memo = knowledge.explored_memo()
+    key = ("unknown", cell)
+    value = memo.get(key)
+    if value is None:
+        unexplored = memo.get("unexplored")
+        if unexplored is None:
+            unexplored = memo["unexplored"] = knowledge.unexplored_nav_cells()
+        value = memo[key] = _unknown_cost(knowledge, cell, unexplored)
+    return value
+
+
+def _unknown_cost(knowledge: Knowledge, cell: int, unexplored: np.ndarray) -> float:
+    if not unexplored.size:
+        return HOPELESS
+    reach = knowledge.prior.dist[cell][unexplored]
+    reach = reach[reach < INF]
+    return float(reach.mean()) if reach.size else HOPELESS
 
 
 def _locked(jobs: Sequence[Job]) -> set[int]:
@@ -410,6 +428,22 @@ class Allocator:
         return {a: (q[0] if q else None) for a, q in queues.items()}
 
     def _random(self, labels: list[str], agents: Sequence[int], step: int) -> dict[int, str | None]:
+        """Random's assignment at ``step``: the draws of :meth:`_random_reference`, kept
+        by their sizes (the agents of a team draw the same ones)."""
+        if not labels:
+            return {a: None for a in agents}
+        order, perm, extra = random_draws(self.seed, step, len(agents), len(labels))
+        out: dict[int, str | None] = {}
+        for n, i in enumerate(order):
+            out[agents[i]] = (
+                labels[perm[n]] if n < len(perm) else labels[perm[extra[n - len(perm)]]]
+            )
+        return out
+
+    def _random_reference(
+        self, labels: list[str], agents: Sequence[int], step: int
+    ) -> dict[int, str | None]:
+        """:meth:`_random` drawing from a fresh generator (its plain definition)."""
         if not labels:
             return {a: None for a in agents}
         rng = np.random.default_rng([self.seed, step])
@@ -419,3 +453,26 @@ class Allocator:
         for n, a in enumerate(order):
             out[a] = jobs[n] if n < len(jobs) else jobs[int(rng.integers(len(jobs)))]
         return out
+
+
+_DRAWS: dict[tuple[int, int, int, int], tuple[list[int], list[int], list[int]]] = {}
+DRAWS_KEPT = 4096  # (seed, step, agents, labels) draws remembered
+
+
+def random_draws(
+    seed: int, step: int, n_agents: int, n_labels: int
+) -> tuple[list[int], list[int], list[int]]:
+    """The generator ``default_rng([seed, step])``'s draws for random allocation: the
+    agents' order, the labels' order and the extra label picks (positions in the labels'
+    order) of the agents beyond the labels; remembered, so callers must not modify them."""
+    key = (seed, step, n_agents, n_labels)
+    found = _DRAWS.get(key)
+    if found is None:
+        rng = np.random.default_rng([seed, step])
+        order = rng.permutation(n_agents).tolist()
+        perm = rng.permutation(n_labels).tolist()
+        extra = [int(rng.integers(n_labels)) for _ in range(n_agents - n_labels)]
+        if len(_DRAWS) >= DRAWS_KEPT:
+            _DRAWS.clear()
+        found = _DRAWS[key] = (order, perm, extra)
+    return found

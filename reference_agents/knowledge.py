@@ -76,6 +76,9 @@ class Knowledge:
         self._memo: dict = {}
         self._memo_key: tuple[int, bool] = (-1, False)
         self._knows: dict[str, bool] = {}
+        self.looks = 0  # bumped whenever cells are newly explored
+        self._explored_memo: dict = {}
+        self._explored_memo_looks = 0
         self._knows_rev = -1
 
     def reveal(self, types: Iterable[str]) -> None:
@@ -90,11 +93,22 @@ class Knowledge:
     def memo(self) -> dict:
         """A cache for values derived from this knowledge, emptied whenever ``rev`` or
         :meth:`map_explored` changes."""
-        key = (self.rev, self.map_explored())
+        unexplored = self._unexplored
+        if unexplored is None:
+            unexplored = self.unexplored_count()
+        key = (self.rev, unexplored <= EXPLORED_CELLS_LEFT)
         if key != self._memo_key:
             self._memo = {}
             self._memo_key = key
         return self._memo
+
+    def explored_memo(self) -> dict:
+        """A cache for values derived from the explored cells alone, emptied whenever
+        cells are newly explored."""
+        if self._explored_memo_looks != self.looks:
+            self._explored_memo = {}
+            self._explored_memo_looks = self.looks
+        return self._explored_memo
 
     # perception --------------------------------------------------------------------------
     def look(self, state: int) -> None:
@@ -107,6 +121,7 @@ class Knowledge:
             self.explored_bits |= row
             self.explored[self.prior.seen_from(state)] = True
             self._unexplored = None
+            self.looks += 1
 
     def see(self, k: int, step: int) -> bool:
         """Record instance ``k`` as seen; True if it is new."""
@@ -174,8 +189,9 @@ class Knowledge:
 
     # queries -----------------------------------------------------------------------------
     def unexplored_count(self) -> int:
+        """Observable footprint cells not explored yet (counted on the bit sets)."""
         if self._unexplored is None:
-            self._unexplored = int(np.count_nonzero(self.prior.observable & ~self.explored))
+            self._unexplored = (self.prior.observable_bits & ~self.explored_bits).bit_count()
         return self._unexplored
 
     def view_gains(self) -> np.ndarray:
@@ -203,7 +219,10 @@ class Knowledge:
         return self._gains
 
     def map_explored(self) -> bool:
-        return self.unexplored_count() <= EXPLORED_CELLS_LEFT
+        unexplored = self._unexplored
+        if unexplored is None:
+            unexplored = self.unexplored_count()
+        return unexplored <= EXPLORED_CELLS_LEFT
 
     def unexplored_nav_cells(self) -> np.ndarray:
         """Navigable cells not yet observed (cell indices)."""

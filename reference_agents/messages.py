@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 from collections import deque
+from json.encoder import c_make_encoder, encode_basestring_ascii  # type: ignore[attr-defined]
 from typing import Any
 
 from emtp_bench.sim.env import MESSAGE_LENGTH
@@ -30,7 +31,27 @@ from reference_agents.knowledge import Knowledge
 MESSAGE_LIMIT = MESSAGE_LENGTH  # what the environment delivers
 
 
-def _dump(body: dict[str, Any]) -> str:
+_COMPACT = json.JSONEncoder(separators=(",", ":"))  # what json.dumps(separators=...) builds
+# the C encoder such an encoder makes on every call, made once (None without the C module);
+# no circular check, as messages are built of fresh ints, strings and lists
+_ITERENCODE = (
+    None
+    if c_make_encoder is None
+    else c_make_encoder(
+        None, _COMPACT.default, encode_basestring_ascii, None, ":", ",", False, False, True
+    )
+)
+
+
+def _dump(body: Any) -> str:
+    """``json.dumps(body, separators=(",", ":"))`` of a message's body or list."""
+    if _ITERENCODE is None:
+        return _COMPACT.encode(body)
+    return "".join(_ITERENCODE(body, 0))
+
+
+def _dump_reference(body: Any) -> str:
+    """:func:`_dump` as ``json.dumps`` writes it (its plain definition)."""
     return json.dumps(body, separators=(",", ":"))
 
 
@@ -109,6 +130,35 @@ def decode(text: str) -> dict[str, Any] | None:
         _DECODED.clear()
     _DECODED[text] = body
     return body
+
+
+_SENDERS: dict[str, tuple[tuple[int, dict[str, Any]], ...]] = {}
+
+
+def senders(text: str) -> tuple[tuple[int, dict[str, Any]], ...]:
+    """(sender index, decoded body) of each readable message of an inbox text (a JSON
+    object by agent name ``agent_<i>``), in the inbox's order; remembered by text like
+    :func:`decode`, so callers must not modify the bodies."""
+    found = _SENDERS.get(text)
+    if found is None:
+        found = tuple(_senders(decode(text) or {}))
+        if len(_SENDERS) >= DECODED_KEPT:
+            _SENDERS.clear()
+        _SENDERS[text] = found
+    return found
+
+
+def _senders(inbox: dict[str, Any]) -> list[tuple[int, dict[str, Any]]]:
+    out = []
+    for name, message in inbox.items():
+        try:
+            sender = int(str(name).rsplit("_", 1)[1])
+        except (IndexError, ValueError):
+            continue
+        body = decode(message) if isinstance(message, str) else None
+        if body is not None:
+            out.append((sender, body))
+    return out
 
 
 def apply(

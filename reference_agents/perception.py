@@ -17,12 +17,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from emtp_bench.sim.actions import INTERACTIONS, MOVE_AHEAD, PICKUP, Action
 from reference_agents.decomposition import TaskModel
 from reference_agents.knowledge import Knowledge
-from reference_agents.messages import Outbox, apply, decode
+from reference_agents.messages import Outbox, apply, senders
 from reference_agents.motion import Motion
 from reference_agents.prior import InstanceTable
 
@@ -96,11 +94,13 @@ class Perception:
         visible = obs["visible"]  # 0/1 per instance
         types = self.table.types
         seen, gone = k.seen, k.gone
-        for obj in np.flatnonzero(visible).tolist():
-            if obj in seen and obj not in gone:
-                continue  # nothing new (see() would change nothing)
-            if k.see(obj, step) and self.comm and types[obj] in self.relevant:
-                self.outbox.seen.append(obj)
+        shown = visible.nonzero()[0].tolist()
+        if not (gone.isdisjoint(shown) and all(map(seen.__contains__, shown))):
+            for obj in shown:
+                if obj in seen and obj not in gone:
+                    continue  # nothing new (see() would change nothing)
+                if k.see(obj, step) and self.comm and types[obj] in self.relevant:
+                    self.outbox.seen.append(obj)
         row = self.table.visibility[state]
         for t in self.task.objects:
             for obj in k.seen_types.get(t, ()):
@@ -114,16 +114,7 @@ class Perception:
     def read_messages(self, text: str, step: int) -> None:
         """Fold the teammates' messages (a JSON object by agent name) and the agent's own
         last message into the knowledge."""
-        inbox = decode(text) or {}
-        bodies: dict[int, dict[str, Any]] = {}
-        for name, message in inbox.items():
-            try:
-                sender = int(str(name).rsplit("_", 1)[1])
-            except (IndexError, ValueError):
-                continue
-            body = decode(message) if isinstance(message, str) else None
-            if body is not None and sender != self.i:
-                bodies[sender] = body
+        bodies = {sender: body for sender, body in senders(text) if sender != self.i}
         if self.pending_own is not None:
             bodies[self.i] = self.pending_own
             self.pending_own = None
