@@ -185,3 +185,21 @@ def test_pipeline_annotations_match_spacy_on_random_word_strings(sentences):
     pytest.importorskip("spacy")
     fast, plain = _arrays_both_ways([" ".join(words) for words in sentences])
     assert fast == plain
+
+
+def test_cached_docs_keep_no_batch_tensor_and_read_as_uncached_docs():
+    """The cached pipeline's docs have their tok2vec tensor emptied (a view of the whole
+    batch's array otherwise) and the same annotations as the uncached pipeline's."""
+    pytest.importorskip("spacy")
+    from spacy.attrs import DEP, HEAD, LEMMA, POS, TAG
+
+    from emtp_bench.nlp import load_english
+
+    cached = load_english()
+    texts = [f"{s} ({k})" for k, s in enumerate(RULER_SENTENCES)]
+    docs = list(cached.pipe(texts))
+    plain = list(cached.nlp.pipe(texts))
+    assert all(doc.tensor.size == 0 for doc in docs)
+    assert all(doc.tensor.size > 0 for doc in plain)
+    attrs = [POS, TAG, LEMMA, DEP, HEAD]
+    assert [d.to_array(attrs).tolist() for d in docs] == [d.to_array(attrs).tolist() for d in plain]
