@@ -142,23 +142,7 @@ def _spread_reference(
             chosen.append(int(cell))
             if len(chosen) == n:
                 return chosen
-    points = centres[order]
-    diff = points[:, None, :] - points[None, :, :]
-    far = np.hypot(diff[..., 0], diff[..., 1]) > gap
-    later = np.triu(np.ones((len(order), len(order)), dtype=bool), 1)
-
-    def search(allowed: np.ndarray, picked: list[int]) -> list[int] | None:
-        if len(picked) == n:
-            return picked
-        if np.count_nonzero(allowed) < n - len(picked):
-            return None
-        for k in np.flatnonzero(allowed):
-            found = search(allowed & far[k] & later[k], [*picked, int(k)])
-            if found is not None:
-                return found
-        return None
-
-    found = search(np.ones(len(order), dtype=bool), [])
+    found = _depth_first(centres[order], n, gap)
     return None if found is None else [int(order[k]) for k in found]
 
 
