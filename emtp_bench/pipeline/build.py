@@ -28,6 +28,7 @@ from emtp_bench.alfred.policy import BadInputPolicy
 from emtp_bench.episodes.build import EpisodeConfig, EpisodeReport, episodes_for_scene
 from emtp_bench.errors import EmtpError, InputError, OutputError
 from emtp_bench.executors import check_executor, open_executor
+from emtp_bench.heap import Releaser
 from emtp_bench.io.atomic import atomic_write_text, publish_mode
 from emtp_bench.io.manifest import MANIFEST_NAME, Manifest
 from emtp_bench.io.stream import FILE_ROW_GROUPS, TableWriter
@@ -202,6 +203,7 @@ def _init_state(state: dict) -> None:
     """Give this process the build's shared inputs (KB, rules, configs, seed)."""
     _STATE.clear()
     _STATE.update(state)
+    _STATE["releaser"] = Releaser(RELEASE_EVERY_JOBS)
 
 
 def _scene_job(
@@ -226,6 +228,8 @@ def _scene_job(
     episode_report = EpisodeReport()
     eps, demos = episodes_for_scene(scene, tasks, rules, split, episodes, seed, episode_report)
     tables = SceneTables.of(scene, tasks, eps, demos)
+    if (releaser := _STATE.get("releaser")) is not None:
+        releaser.tick()
     return scene.scene_id, tables, task_report, episode_report
 
 
@@ -434,6 +438,10 @@ def _paraphraser(kb: KnowledgeBase, recipe: Recipe):
 ROW_GROUP_ROWS = {"scenes": 256, "tasks": 16_384, "episodes": 32_768, "demonstrations": 32_768}
 #: jobs in flight per worker (submitted and not yet written)
 WINDOW_PER_WORKER = 4
+#: freed memory is handed back to the OS (:mod:`emtp_bench.heap`) after every so many
+#: jobs in each worker, and after every so many scenes written in the main process
+RELEASE_EVERY_JOBS = 16
+RELEASE_EVERY_SCENES = 64
 
 
 def _preload_for_fork(kind: str, workers: int, state: dict) -> None:
@@ -486,6 +494,7 @@ def _run_jobs(
         )
         window = WINDOW_PER_WORKER * executor.workers
         results = executor.map(_scene_job, jobs, window=window)
+        releaser = Releaser(RELEASE_EVERY_SCENES)
         for (_scene, split), result in zip(jobs, results, strict=True):
             _scene_id, scene_tables, t_rep, e_rep = result
             scenes_writer.write(scene_tables.scene)
@@ -500,6 +509,7 @@ def _run_jobs(
             _merge(report.task_report, t_rep)
             _merge(report.episode_report, e_rep)
             report.scenes[split] += 1
+            releaser.tick()
             if progress:
                 progress("episodes", 1, len(jobs))
         files = dict(scenes_writer.close())
