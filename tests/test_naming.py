@@ -302,3 +302,30 @@ def test_every_paraphrase_of_a_build_parses_back_to_its_task(build_rows):
         assert roundtrip_reason(spec, a) is None, (text, a)
         assert roundtrip_reason(spec, g) is None, (text, g)
     assert [t for t in texts if grammar_problems(t)] == []  # and each passes the grammar check
+
+
+def test_build_paraphrases_do_not_depend_on_the_memos_bounds(build_rows, monkeypatch):
+    """The build's paraphrase memo and the paraphraser's scene-fitted noun pools forget
+    their least recently used entries past their bounds; the paraphrases stay the same."""
+    import importlib
+
+    from emtp_bench.pipeline import build as pipeline_build
+
+    paraphrase = importlib.import_module("emtp_bench.tasks.language.paraphrase")
+    rows, types, kb = build_rows
+    seed = load_recipe(TINY).seed
+    groups = [
+        ([_spec(r) for r in g.itertuples()], [types[k] for k in g.index])
+        for _scene, g in rows.groupby("scene_id", sort=False)
+    ]
+
+    def paraphrases(engine):
+        return [engine(specs, seed, scene_types) for specs, scene_types in groups]
+
+    roomy = paraphrases(BuildParaphraser(kb, 3))
+    monkeypatch.setattr(pipeline_build, "PARAPHRASE_MEMO", 2)
+    monkeypatch.setattr(paraphrase, "SCENE_POOLS", 3)
+    small = BuildParaphraser(kb, 3)
+    tight = paraphrases(small) + paraphrases(small)
+    assert tight == roomy + roomy
+    assert len(small._memo) <= 2 and len(small._engine._scene_fitted) <= 3

@@ -16,7 +16,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections import Counter
+from collections import Counter, OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +33,7 @@ from emtp_bench.io.atomic import atomic_write_text, publish_mode
 from emtp_bench.io.manifest import MANIFEST_NAME, Manifest
 from emtp_bench.io.stream import FILE_ROW_GROUPS, TableWriter
 from emtp_bench.kb.store import KnowledgeBase, bundled_dir
+from emtp_bench.lru import lookup_batch
 from emtp_bench.pipeline.recipe import SPLIT_NAMES, Recipe
 from emtp_bench.pipeline.splits import check_leakage, file_splits, proportional_splits
 from emtp_bench.records.episode import DemonstrationRow, EpisodeRow
@@ -395,13 +396,14 @@ class BuildParaphraser:
 
     A spec's paraphrases depend only on (seed, spec, its scene's types)
     (:meth:`Paraphraser.paraphrase_many`), so each distinct input is paraphrased once per
-    process and remembered for the rest of the build."""
+    process while it is among the ``PARAPHRASE_MEMO`` inputs used last (procedural rooms
+    rarely share their types, so an unbounded memo would grow with the rooms)."""
 
     def __init__(self, kb: KnowledgeBase, n: int):
         self.kb = kb
         self.n = n
         self._engine = None
-        self._memo: dict[tuple, tuple[str, ...]] = {}
+        self._memo: OrderedDict[tuple, tuple[str, ...]] = OrderedDict()
 
     def __call__(self, specs, seed: int, scene_types=None) -> list[list[str]]:
         specs = list(specs)
@@ -410,18 +412,19 @@ class BuildParaphraser:
             (spec, seed, None if t is None else frozenset(t))
             for spec, t in zip(specs, types, strict=True)
         ]
-        todo = list(dict.fromkeys(key for key in keys if key not in self._memo))
-        if todo:
-            if self._engine is None:
-                from emtp_bench.tasks.language import Paraphraser
+        found, _computed = lookup_batch(self._memo, keys, self._paraphrase, PARAPHRASE_MEMO)
+        return [list(texts) for texts in found]
 
-                self._engine = Paraphraser(self.kb, wordnet="off")
-            results = self._engine.paraphrase_many(
-                [spec for spec, _seed, _types in todo], self.n, seed, [t for *_, t in todo]
-            )
-            for key, result in zip(todo, results, strict=True):
-                self._memo[key] = tuple(p.text for p in result)
-        return [list(self._memo[key]) for key in keys]
+    def _paraphrase(self, keys: list[tuple]) -> list[tuple[str, ...]]:
+        if self._engine is None:
+            from emtp_bench.tasks.language import Paraphraser
+
+            self._engine = Paraphraser(self.kb, wordnet="off")
+        seed = keys[0][1]
+        results = self._engine.paraphrase_many(
+            [spec for spec, _seed, _types in keys], self.n, seed, [t for *_, t in keys]
+        )
+        return [tuple(p.text for p in result) for result in results]
 
 
 def _paraphraser(kb: KnowledgeBase, recipe: Recipe):
@@ -442,6 +445,8 @@ WINDOW_PER_WORKER = 4
 #: jobs in each worker, and after every so many scenes written in the main process
 RELEASE_EVERY_JOBS = 16
 RELEASE_EVERY_SCENES = 64
+#: paraphrase inputs remembered per process (the paper build has 1,662 distinct ones)
+PARAPHRASE_MEMO = 8192
 
 
 def _preload_for_fork(kind: str, workers: int, state: dict) -> None:

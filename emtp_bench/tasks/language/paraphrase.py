@@ -34,7 +34,7 @@ discards are counted by reason.
 from __future__ import annotations
 
 import re
-from collections import Counter, deque
+from collections import Counter, OrderedDict, deque
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -332,6 +332,7 @@ STATE_ADVERBS: dict[str, tuple[str, ...]] = {
     "rinsed": ("properly", "well"),
 }
 ADVERB_SHARE = 0.3
+SCENE_POOLS = 4096  # noun pools fitted to scene types, kept per paraphraser
 #: the state words that are adjectives, not participles ("make the mug clean")
 ADJECTIVES = frozenset(("warm", "hot", "cold", "cool", "clean"))
 #: adverbs of the first action, said after its object in ADVERB_SHARE of imperative, polite
@@ -471,6 +472,9 @@ class Paraphraser:
         self.names: NameTable = name_table(self.kb)
         self._pools: dict[tuple[str, str], list[Word]] = {}
         self._fitted: dict[tuple, list[Word]] = {}
+        #: noun pools fitted to a scene's types, the SCENE_POOLS used last (procedural
+        #: rooms rarely share their types, so these would grow with the rooms)
+        self._scene_fitted: OrderedDict[tuple, list[Word]] = OrderedDict()
         self._weights: dict[int, tuple[list[Word], np.ndarray]] = {}  # by id of a pool
 
     # pools ----------------------------------------------------------------------------------
@@ -520,16 +524,19 @@ class Paraphraser:
         if scene is None:
             return words
         cache_key = (slot, key, scene)
-        if cache_key not in self._fitted:
-            kept = [w for w in words if self.names.names_only(w.phrase, key, scene)]
-            if not kept:
-                weight = min(w.count for w in words)
-                names = [
-                    n for n in self.names.candidates(key) if self.names.names_only(n, key, scene)
-                ]
-                kept = [Word(n, weight, "name") for n in names[:1]]
-            self._fitted[cache_key] = kept or words
-        return self._fitted[cache_key]
+        found = self._scene_fitted.get(cache_key)
+        if found is not None:
+            self._scene_fitted.move_to_end(cache_key)
+            return found
+        kept = [w for w in words if self.names.names_only(w.phrase, key, scene)]
+        if not kept:
+            weight = min(w.count for w in words)
+            names = [n for n in self.names.candidates(key) if self.names.names_only(n, key, scene)]
+            kept = [Word(n, weight, "name") for n in names[:1]]
+        found = self._scene_fitted[cache_key] = kept or words
+        if len(self._scene_fitted) > SCENE_POOLS:
+            self._scene_fitted.popitem(last=False)
+        return found
 
     def _wordnet_words(self, slot: str, key: str, words: list[Word]) -> list[Word]:
         if self.synonyms is None:
