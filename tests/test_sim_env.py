@@ -428,6 +428,7 @@ def test_render_through_pettingzoo_wrappers():
     for mode, kind in (("rgb_array", np.ndarray), ("ansi", str)):
         env = parallel_to_aec(make_env(kitchen_episode(), render_mode=mode))
         assert env.render_mode == mode
+        env.action_space("agent_0").seed(0)  # the agents' one space: the sampled actions
         results = collect_render_results(env)
         assert len(results) == 5 and all(isinstance(r, kind) for r in results)
         assert not all(np.array_equal(results[0], r) for r in results[1:])  # agents moved
