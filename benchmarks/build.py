@@ -3,16 +3,17 @@
 Usage: python benchmarks/build.py --recipe recipes/default.yaml [--alfred PATH] [--workers 2]
        [--executor local|dask] [--scheduler ADDRESS] [--per-kind N] [--out DIR]
 
-CPU seconds are those of this process and of its worker processes (user + system); on a
-shared machine they are the figure to compare, as wall time grows with the load. Peak
-memory is sampled every 0.2 s over this process and all its descendants (local workers,
-a LocalCluster's worker processes): the peak of their summed RSS (which counts pages
-shared after fork once per process, so it overstates) and of their summed PSS (shared
-pages split between the processes sharing them: the memory the build really occupies),
-and the peak RSS of the main process alone. ``--per-kind N`` builds a slice of a
-procedural recipe: a copy of it with ``scenes.per_kind: N`` (for example a fraction of
-recipes/million.yaml). With ``--out`` the build is kept there (for example to score it
-with benchmarks/score.py).
+CPU seconds are those of this process and of its worker processes (user + system), less
+the memory sampler's own (printed apart); on a shared machine they are the figure to
+compare, as wall time grows with the load. Peak memory is sampled over this process and
+all its descendants (local workers, a LocalCluster's worker processes): the peak of their
+summed RSS, read every 0.2 s (it counts pages shared after fork once per process, so it
+overstates), of their summed PSS (shared pages split between the processes sharing them:
+the memory the build really occupies), read every 2 s while RSS rises and every 10 s
+otherwise (each reading walks every page table), and the peak RSS of the main process.
+``--per-kind N`` builds a slice of a procedural recipe: a copy of it with
+``scenes.per_kind: N`` (for example a fraction of recipes/million.yaml). With ``--out`` the build is
+kept there (for example to score it with benchmarks/score.py).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ def main() -> None:
         sampler.stop()
         wall = time.perf_counter() - start
         cpu = cpu_seconds(resource.RUSAGE_SELF) + cpu_seconds(resource.RUSAGE_CHILDREN)
-        cpu -= cpu_before
+        cpu -= cpu_before + sampler.cpu_seconds
         size = sum(p.stat().st_size for p in report.out.rglob("*") if p.is_file())
     episodes = sum(report.episodes.values())
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -82,7 +83,10 @@ def main() -> None:
     print(f"scenes        {dict(report.scenes)} ({scenes})")
     print(f"tasks         {dict(report.tasks)}")
     print(f"episodes      {dict(report.episodes)} ({episodes})")
-    print(f"CPU time      {cpu:.1f} s (this process and its workers)")
+    print(
+        f"CPU time      {cpu:.1f} s (this process and its workers; the memory sampler's "
+        f"own {sampler.cpu_seconds:.1f} s, {sampler.pss_readings} PSS readings, excluded)"
+    )
     print(f"wall time     {wall:.1f} s")
     print(f"episodes/s    {episodes / wall:,.0f} by wall time, {episodes / cpu:,.0f} per CPU-s")
     print(

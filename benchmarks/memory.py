@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import resource
 import threading
+import time
 
 
 def cpu_seconds(who: int) -> float:
@@ -45,34 +46,82 @@ def _kib(path: str, key: str) -> int:
 
 
 class MemorySampler(threading.Thread):
-    """Peak summed RSS and PSS (MiB) of this process tree, sampled every ``interval`` s."""
+    """Peak summed RSS and PSS (MiB) of this process tree, and the sampler's own CPU.
 
-    def __init__(self, interval: float = 0.2):
+    RSS (``/proc/PID/statm``, about 0.04 ms a process) is read every ``interval`` s. PSS
+    (``smaps_rollup``) walks every page table of a process: about 10 ms for a process of
+    800 MiB, charged to this process as system time. So PSS is read only when the summed
+    RSS is above its value at the last PSS reading, at most every ``pss_interval`` s, and
+    at least every ``pss_every`` s; PSS never exceeds RSS, so a rise in PSS with no rise in
+    RSS is bounded by the RSS figure. The process tree is rescanned every
+    ``tree_interval`` s. ``cpu_seconds`` is the sampler thread's own CPU (user + system),
+    which the benchmarks report apart from the pipeline's.
+    """
+
+    def __init__(
+        self,
+        interval: float = 0.2,
+        pss_interval: float = 2.0,
+        pss_every: float = 10.0,
+        tree_interval: float = 1.0,
+    ):
         super().__init__(daemon=True)
         self.interval = interval
+        self.pss_interval = pss_interval
+        self.pss_every = pss_every
+        self.tree_interval = tree_interval
         self.peak_rss = self.peak_pss = self.peak_main = 0.0
         self.peak_processes = 0
+        self.cpu_seconds = 0.0
+        self.pss_readings = 0
         self._halt = threading.Event()
+        self._pids: list[int] = []
+        self._tree_at = self._pss_at = -float("inf")
+        self._rss_at_pss = 0.0
 
     def run(self) -> None:
+        start = time.thread_time()
         while not self._halt.is_set():
             self.sample()
             self._halt.wait(self.interval)
+        self.cpu_seconds += time.thread_time() - start
 
-    def sample(self) -> None:
-        pids = descendants(os.getpid())
-        rss = sum(_kib(f"/proc/{p}/status", "VmRSS:") for p in pids) / 1024
-        pss = sum(_kib(f"/proc/{p}/smaps_rollup", "Pss:") for p in pids) / 1024
-        main = _kib(f"/proc/{os.getpid()}/status", "VmRSS:") / 1024
+    def sample(self, *, force_pss: bool = False) -> None:
+        now = time.monotonic()
+        if now - self._tree_at >= self.tree_interval:
+            self._pids, self._tree_at = descendants(os.getpid()), now
+        pages = [_statm_pages(p) for p in self._pids]
+        rss = sum(pages) * _PAGE_KIB / 1024
+        main = _statm_pages(os.getpid()) * _PAGE_KIB / 1024
         self.peak_rss = max(self.peak_rss, rss)
-        self.peak_pss = max(self.peak_pss, pss)
         self.peak_main = max(self.peak_main, main)
-        self.peak_processes = max(self.peak_processes, len(pids))
+        self.peak_processes = max(self.peak_processes, len(self._pids))
+        since = now - self._pss_at
+        rose = rss > self._rss_at_pss and since >= self.pss_interval
+        if force_pss or rose or since >= self.pss_every:
+            pss = sum(_kib(f"/proc/{p}/smaps_rollup", "Pss:") for p in self._pids) / 1024
+            self.peak_pss = max(self.peak_pss, pss)
+            self._pss_at, self._rss_at_pss = now, rss
+            self.pss_readings += 1
 
     def stop(self) -> None:
         self._halt.set()
         self.join()
-        self.sample()
+        start = time.thread_time()
+        self.sample(force_pss=True)
+        self.cpu_seconds += time.thread_time() - start
+
+
+_PAGE_KIB = os.sysconf("SC_PAGE_SIZE") // 1024
+
+
+def _statm_pages(pid: int) -> int:
+    """Resident pages of one process (``/proc/PID/statm``'s second field; 0 if it is gone)."""
+    try:
+        with open(f"/proc/{pid}/statm", "rb") as handle:
+            return int(handle.read().split()[1])
+    except (OSError, IndexError, ValueError):
+        return 0
 
 
 def current_rss(pid: int | None = None) -> float:

@@ -118,7 +118,7 @@ def main() -> None:
                 checkpoints.append((written, current_rss()))
         files = {name: writer.close() for name, writer in writers.items()}
         sampler.stop()
-        cpu = cpu_seconds(resource.RUSAGE_SELF) - cpu0
+        cpu = cpu_seconds(resource.RUSAGE_SELF) - cpu0 - sampler.cpu_seconds
         wall = time.perf_counter() - start
         counted = ds.dataset(root / "episodes.parquet", format="parquet").count_rows()
         size = sum(p.stat().st_size for p in root.rglob("*.parquet") if p.is_file())
