@@ -11,8 +11,15 @@ warm-up per world times its worlds). CPU seconds, not wall time, since other job
 share the machine.
 
 Usage (from the repository root): python -m benchmarks.agents
-    [--split /tmp/bd/default/test_unseen] [--agents dtd-dta,random] [--every K | --limit K]
-    [--workers N] [--out DIR]
+    [--split /tmp/bd/default/test_unseen] [--agents dtd-dta,random]
+    [--every K | --every-world K | --limit K] [--workers N] [--out DIR]
+
+``--every K`` samples episodes, nearly each of another world, so each charges the world's
+first compilation (its visibility table, in the environment's reset) that the split's
+episodes of one world share: the extrapolation then overstates. ``--every-world K`` takes
+every episode of every K-th world (worlds in sorted order), so the rollouts share each
+world's compilation as the whole split's do; the episodes per world of the sample and of
+the split are printed, since the share differs with them.
 
 With ``--out DIR`` the submissions are kept there (``DIR/<agent>.jsonl``), e.g. to compare
 their bytes across code changes.
@@ -47,6 +54,9 @@ def main() -> None:
     parser.add_argument("--split", default="/tmp/bd/default/test_unseen")
     parser.add_argument("--agents", default=",".join(LISTED))
     parser.add_argument("--every", type=int, default=1, help="every K-th episode by id")
+    parser.add_argument(
+        "--every-world", type=int, default=None, help="every episode of every K-th world"
+    )
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--out", default=None, help="keep the submissions in this directory")
@@ -54,10 +64,14 @@ def main() -> None:
     names = [n.strip() for n in args.agents.split(",") if n.strip()]
     start = time.process_time()
     episodes = SplitEpisodes(args.split)
-    every = episodes.episode_ids[:: max(1, args.every)]
+    all_worlds = {_world_key(episodes, e) for e in episodes.episode_ids}
+    if args.every_world:
+        chosen = set(sorted(all_worlds)[:: args.every_world])
+        every = [e for e in episodes.episode_ids if _world_key(episodes, e) in chosen]
+    else:
+        every = episodes.episode_ids[:: max(1, args.every)]
     ids = every[: args.limit] if args.limit else every
     worlds = {_world_key(episodes, e) for e in ids}
-    all_worlds = {_world_key(episodes, e) for e in episodes.episode_ids}
     if args.workers == 1:  # warm-up in this process: what the agents of a world share
         for episode_id in ids:
             context = episodes.context(episode_id)
@@ -82,7 +96,10 @@ def main() -> None:
         print(f"{s.agent:<26} {1000 * s.cpu_seconds / n:7.1f} CPU-ms/episode")
     print()
     share = f"{len(worlds)} of {len(all_worlds)} worlds"
+    total = len(episodes.episode_ids)
     print(f"episodes: {n} of {len(episodes.episode_ids)} ({share})")
+    per_world = f"{n / max(1, len(worlds)):.1f} in the sample, {total / len(all_worlds):.1f}"
+    print(f"episodes per world: {per_world} in the split")
     print(f"agents: {len(names)}; workers: {args.workers}")
     print(f"warm-up (worlds, parses, priors; in this process): {warm:.1f} CPU-s")
     print(f"rollouts: {rollouts:.1f} CPU-s = {1000 * rollouts / n / len(names):.2f} ms per rollout")
@@ -92,7 +109,6 @@ def main() -> None:
         f"peak RSS: this process {_peak_mb(resource.RUSAGE_SELF):.0f} MB, "
         f"largest worker {_peak_mb(resource.RUSAGE_CHILDREN):.0f} MB"
     )
-    total = len(episodes.episode_ids)
     estimate = rollouts / n * total + warm / max(1, len(worlds)) * len(all_worlds)
     print(
         f"extrapolated to the split's {total} episodes: {estimate:.0f} CPU-s "
