@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from emtp_bench.errors import EmtpError
 from emtp_bench.io.parquet import read_table, table_bytes
-from emtp_bench.io.stream import TableWriter, part_files
+from emtp_bench.io.stream import TableWriter, pack_table, part_files, unpack_table
 
 SCHEMA = pa.schema(
     [
@@ -168,3 +168,34 @@ def test_buffered_rows_hold_only_their_compressed_size(tmp_path):
         held = pool.bytes_allocated() - before + size
         assert held < size / 4, f"{held} bytes of Arrow memory held for {size} bytes of rows"
     assert read_table(tmp_path / "t.parquet").num_rows == 20_000
+
+
+def test_packed_tables_write_the_same_bytes(tmp_path):
+    """Rows handed over packed (as build workers do) give the file appended tables give."""
+    table = example(50)
+    stream(tmp_path / "plain.parquet", table, [7, 30], 16, file_row_groups=2)
+    with TableWriter(tmp_path / "packed.parquet", SCHEMA, 16, 2, sort_key="id") as writer:
+        for a, b in [(0, 7), (7, 30), (30, 50)]:
+            writer.write(pack_table(table.slice(a, b - a), "id"))
+    plain, packed = part_files(tmp_path / "plain.parquet"), part_files(tmp_path / "packed.parquet")
+    assert len(plain) == len(packed) == 2
+    assert [p.read_bytes() for p in plain] == [p.read_bytes() for p in packed]
+    assert unpack_table(pack_table(table)).equals(table)
+
+
+def test_packed_tables_are_checked(tmp_path):
+    with pytest.raises(EmtpError, match="within one table"):
+        pack_table(example(5).take([1, 0, 2, 3, 4]), "id")
+    path = tmp_path / "t.parquet"
+    unbound, later, earlier = pack_table(example(3)), example(5, 10), example(5, 0)
+    cases = [
+        ("bound by 'None', expected 'id'", "id", [unbound]),
+        ("rows out of 'id' order", "id", [pack_table(later, "id"), pack_table(earlier, "id")]),
+        ("another schema", None, [pack_table(example(5).drop_columns(["x"]))]),
+    ]
+    for message, key, appends in cases:
+        writer = TableWriter(path, SCHEMA, 4, sort_key=key)
+        with pytest.raises(EmtpError, match=message), writer as w:
+            for packed in appends:
+                w.write(packed)
+    assert list(tmp_path.iterdir()) == []

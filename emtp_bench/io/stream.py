@@ -14,6 +14,10 @@ directory ``NAME.parquet/`` of ``part-00000.parquet``, ``part-00001.parquet``, .
 of ``file_row_groups`` groups but the last), which ``pyarrow.dataset``, pandas and
 :func:`~emtp_bench.io.parquet.read_table` read as one table, in part order.
 
+A process that makes the rows elsewhere (a build worker) hands them over as
+:class:`PackedTable` (:func:`pack_table`): bytes, which pickle and unpickle for nothing,
+against several milliseconds for a scene's Arrow tables. The writer takes either.
+
 Writes are atomic: everything goes to a hidden temporary sibling that replaces ``path``
 only on :meth:`TableWriter.close`; an exception (or a crash) leaves no half-written file
 at ``path``. (Replacing an existing file by a partitioned dataset, or the reverse, moves
@@ -26,6 +30,7 @@ import contextlib
 import os
 import shutil
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import pyarrow as pa
@@ -52,23 +57,51 @@ def part_files(path: Path) -> list[Path]:
     return []
 
 
-def _pack(table: pa.Table) -> tuple[bytes, int]:
-    """``table`` as an Arrow IPC stream compressed whole with zstd, and its size: about a
-    sixth of its memory, and a copy (a table unpickled from a worker's message no longer
-    keeps the message alive). One compression call per table: compressing each buffer
-    (the IPC writer's own option) costs ten times more on a scene's small tables. The
-    compressed stream is kept as ``bytes`` of its own length: ``pa.compress`` into an Arrow
-    buffer keeps the codec's worst-case allocation, about the stream's whole size."""
+@dataclass(frozen=True)
+class PackedTable:
+    """A table as one Arrow IPC stream compressed with zstd (``data``; ``size`` bytes
+    uncompressed), with its row count and, when packed with a sort key, that column's
+    name and first and last values (checked to increase strictly through the table)."""
+
+    data: bytes
+    size: int
+    num_rows: int
+    sort_key: str | None = None
+    first_key: object = None
+    last_key: object = None
+
+
+def pack_table(table: pa.Table, sort_key: str | None = None) -> PackedTable:
+    """``table`` as a :class:`PackedTable`: about a sixth of its memory, and a copy (a
+    table unpickled from a worker's message no longer keeps the message alive). One
+    compression call per table: compressing each buffer (the IPC writer's own option)
+    costs ten times more on a scene's small tables. The compressed stream is kept as
+    ``bytes`` of its own length: ``pa.compress`` into an Arrow buffer keeps the codec's
+    worst-case allocation, about the stream's whole size."""
+    first = last = None
+    if sort_key is not None and table.num_rows:
+        first, last = increasing_bounds(table.column(sort_key), sort_key)
     sink = pa.BufferOutputStream()
     with pa.ipc.new_stream(sink, table.schema) as writer:
         writer.write_table(table)
     raw = sink.getvalue()
-    return pa.compress(raw, codec="zstd", asbytes=True), raw.size
+    data = pa.compress(raw, codec="zstd", asbytes=True)
+    return PackedTable(data, raw.size, table.num_rows, sort_key, first, last)
 
 
-def _unpack(packed: tuple[bytes, int]) -> pa.Table:
-    buffer, size = packed
-    return pa.ipc.open_stream(pa.decompress(buffer, size, codec="zstd")).read_all()
+def unpack_table(packed: PackedTable) -> pa.Table:
+    """The table of :func:`pack_table`."""
+    buffer = pa.decompress(packed.data, packed.size, codec="zstd")
+    return pa.ipc.open_stream(buffer).read_all()
+
+
+def increasing_bounds(keys: pa.ChunkedArray | pa.Array, name: str) -> tuple[object, object]:
+    """The first and last of ``keys``, which must increase strictly (else an error)."""
+    if isinstance(keys, pa.ChunkedArray):
+        keys = keys.combine_chunks()
+    if len(keys) > 1 and not pc.all(pc.less(keys[:-1], keys[1:])).as_py():
+        raise EmtpError(f"rows out of '{name}' order within one table; they must come sorted")
+    return keys[0].as_py(), keys[-1].as_py()
 
 
 class TableWriter:
@@ -97,7 +130,7 @@ class TableWriter:
         self.sort_key = sort_key
         self.options = dict(WRITE_OPTIONS if options is None else options)
         self.rows = 0  # rows written or buffered
-        self._buffer: list[tuple[bytes, int]] = []  # appended rows, compressed IPC
+        self._buffer: list[PackedTable] = []  # appended rows, compressed IPC
         self._buffered = 0
         self._last_key = None
         self._parts: list[tuple[Path, int]] = []  # (temporary file, rows) of closed parts
@@ -115,38 +148,60 @@ class TableWriter:
         self._closed = False
 
     # appending -----------------------------------------------------------------------
-    def write(self, table: pa.Table) -> None:
-        """Append ``table``'s rows (its schema must be the writer's)."""
-        if not table.schema.equals(self.schema, check_metadata=False):
-            raise EmtpError(f"{self.path}: appended rows have another schema than the table's")
-        if table.num_rows == 0:
-            return
-        if self.sort_key is not None:
-            self._check_order(table.column(self.sort_key))
-        self._buffer.append(_pack(table))
-        self._buffered += table.num_rows
-        self.rows += table.num_rows
+    def write(self, table: pa.Table | PackedTable) -> None:
+        """Append ``table``'s rows (its schema must be the writer's; a
+        :class:`PackedTable` is checked when its rows are read for their row group, and
+        must have been packed with the writer's sort key)."""
+        if isinstance(table, PackedTable):
+            packed = table
+            if packed.num_rows == 0:
+                return
+            if self.sort_key is not None:
+                if packed.sort_key != self.sort_key:
+                    raise EmtpError(
+                        f"{self.path}: packed rows bound by '{packed.sort_key}', "
+                        f"expected '{self.sort_key}'"
+                    )
+                self._check_order(packed.first_key, packed.last_key)
+        else:
+            self._check_schema(table.schema)
+            if table.num_rows == 0:
+                return
+            if self.sort_key is not None:
+                try:
+                    bounds = increasing_bounds(table.column(self.sort_key), self.sort_key)
+                except EmtpError as exc:
+                    raise EmtpError(f"{self.path}: {exc}") from None
+                self._check_order(*bounds)
+            packed = pack_table(table)
+        self._buffer.append(packed)
+        self._buffered += packed.num_rows
+        self.rows += packed.num_rows
         while self._buffered >= self.row_group_rows:
             combined = self._buffered_table()
             self._write_group(combined.slice(0, self.row_group_rows))
             rest = combined.slice(self.row_group_rows)
             del combined
-            self._buffer = [_pack(rest)] if rest.num_rows else []
+            self._buffer = [pack_table(rest)] if rest.num_rows else []
             self._buffered = rest.num_rows
 
-    def _buffered_table(self) -> pa.Table:
-        return pa.concat_tables([_unpack(b) for b in self._buffer]).combine_chunks()
+    def _check_schema(self, schema: pa.Schema) -> None:
+        if not schema.equals(self.schema, check_metadata=False):
+            raise EmtpError(f"{self.path}: appended rows have another schema than the table's")
 
-    def _check_order(self, keys: pa.ChunkedArray) -> None:
-        keys = keys.combine_chunks()
-        increasing = len(keys) < 2 or pc.all(pc.less(keys[:-1], keys[1:])).as_py()
-        first = keys[0].as_py()
-        if not increasing or (self._last_key is not None and not self._last_key < first):
+    def _buffered_table(self) -> pa.Table:
+        tables = [unpack_table(b) for b in self._buffer]
+        for table in tables:
+            self._check_schema(table.schema)
+        return pa.concat_tables(tables).combine_chunks()
+
+    def _check_order(self, first, last) -> None:
+        if self._last_key is not None and not self._last_key < first:
             raise EmtpError(
                 f"{self.path}: rows out of '{self.sort_key}' order (after "
                 f"{self._last_key!r} came {first!r}); the stream must arrive sorted"
             )
-        self._last_key = keys[-1].as_py()
+        self._last_key = last
 
     def _write_group(self, group: pa.Table) -> None:
         if self._writer is not None and self._part_groups >= self.file_row_groups:

@@ -31,7 +31,7 @@ from emtp_bench.executors import check_executor, open_executor
 from emtp_bench.heap import Releaser
 from emtp_bench.io.atomic import atomic_write_text, publish_mode
 from emtp_bench.io.manifest import MANIFEST_NAME, Manifest
-from emtp_bench.io.stream import FILE_ROW_GROUPS, TableWriter
+from emtp_bench.io.stream import FILE_ROW_GROUPS, PackedTable, TableWriter, pack_table
 from emtp_bench.kb.store import KnowledgeBase, bundled_dir
 from emtp_bench.lru import lookup_batch
 from emtp_bench.pipeline.recipe import SPLIT_NAMES, Recipe
@@ -209,7 +209,7 @@ def _init_state(state: dict) -> None:
 
 def _scene_job(
     job: tuple[Scene | RoomSpec, str],
-) -> tuple[str, SceneTables, SampleReport, EpisodeReport]:
+) -> tuple[str, PackedScene, SampleReport, EpisodeReport]:
     ref, split = job
     kb, rules, sampler, episodes, seed = (
         _STATE["kb"],
@@ -228,10 +228,10 @@ def _scene_job(
     tasks = task_rows(kb, scene, sampler, seed, task_report, _STATE.get("paraphraser"))
     episode_report = EpisodeReport()
     eps, demos = episodes_for_scene(scene, tasks, rules, split, episodes, seed, episode_report)
-    tables = SceneTables.of(scene, tasks, eps, demos)
+    packed = SceneTables.of(scene, tasks, eps, demos).packed()
     if (releaser := _STATE.get("releaser")) is not None:
         releaser.tick()
-    return scene.scene_id, tables, task_report, episode_report
+    return scene.scene_id, packed, task_report, episode_report
 
 
 TABLES = {"tasks": TaskRow, "episodes": EpisodeRow, "demonstrations": DemonstrationRow}
@@ -253,6 +253,29 @@ class SceneTables:
         rows = {"tasks": tasks, "episodes": episodes, "demonstrations": demonstrations}
         tables = {name: sort_by_id(name, to_table(TABLES[name], rows[name])) for name in TABLES}
         return cls(scenes_table([scene]), tables)
+
+    def packed(self) -> PackedScene:
+        """These tables packed (:func:`~emtp_bench.io.stream.pack_table`, ids checked in
+        order), with the counts the build report needs."""
+        episodes = self.tables["episodes"]
+        return PackedScene(
+            pack_table(self.scene, "scene_id"),
+            {name: pack_table(t, SORT_KEYS[name]) for name, t in self.tables.items()},
+            Counter(episodes.column("setting").to_pylist()),
+            int(pc.sum(episodes.column("expert_steps")).as_py() or 0),
+        )
+
+
+@dataclass
+class PackedScene:
+    """One scene's tables as a worker hands them back: bytes (a scene's Arrow tables
+    take several milliseconds to pickle and unpickle), with its episodes per setting and
+    their expert steps summed."""
+
+    scene: PackedTable
+    tables: dict[str, PackedTable]
+    settings: Counter
+    expert_steps: int
 
 
 def sort_by_id(name: str, table: pa.Table) -> pa.Table:
@@ -501,16 +524,15 @@ def _run_jobs(
         results = executor.map(_scene_job, jobs, window=window)
         releaser = Releaser(RELEASE_EVERY_SCENES)
         for (_scene, split), result in zip(jobs, results, strict=True):
-            _scene_id, scene_tables, t_rep, e_rep = result
-            scenes_writer.write(scene_tables.scene)
-            for name, table in scene_tables.tables.items():
+            _scene_id, packed, t_rep, e_rep = result
+            scenes_writer.write(packed.scene)
+            for name, table in packed.tables.items():
                 writers[(split, name)].write(table)
-            eps = scene_tables.tables["episodes"]
-            report.tasks[split] += scene_tables.tables["tasks"].num_rows
-            report.episodes[split] += eps.num_rows
-            for setting in eps.column("setting").to_pylist():
-                report.episodes_by_setting[(split, setting)] += 1
-            steps[split] += sum(eps.column("expert_steps").to_pylist())
+            report.tasks[split] += packed.tables["tasks"].num_rows
+            report.episodes[split] += packed.tables["episodes"].num_rows
+            for setting, count in packed.settings.items():
+                report.episodes_by_setting[(split, setting)] += count
+            steps[split] += packed.expert_steps
             _merge(report.task_report, t_rep)
             _merge(report.episode_report, e_rep)
             report.scenes[split] += 1
