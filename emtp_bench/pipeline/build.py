@@ -465,8 +465,10 @@ ROW_GROUP_ROWS = {"scenes": 256, "tasks": 16_384, "episodes": 32_768, "demonstra
 #: jobs in flight per worker (submitted and not yet written)
 WINDOW_PER_WORKER = 4
 #: freed memory is handed back to the OS (:mod:`emtp_bench.heap`) after every so many
-#: jobs in each worker, and after every so many scenes written in the main process
-RELEASE_EVERY_JOBS = 16
+#: jobs in each worker, and after every so many scenes written in the main process. In a
+#: worker it costs CPU afterwards (the memory handed back is faulted in again): every 16
+#: jobs, 6.7% more CPU on a 160-room million slice (median of 4 paired runs, 0.96-1.11)
+RELEASE_EVERY_JOBS = 256
 RELEASE_EVERY_SCENES = 64
 #: paraphrase inputs remembered per process (the paper build has 1,662 distinct ones)
 PARAPHRASE_MEMO = 8192
