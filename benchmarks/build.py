@@ -94,6 +94,11 @@ def main() -> None:
         f"over all {sampler.peak_processes} processes; {own:.0f} MiB main process, "
         f"{children:.0f} MiB largest worker"
     )
+    others = sampler.peak_pss - sampler.peak_pss_main
+    print(
+        f"PSS peak      after {sampler.peak_pss_at:.0f} s of {wall:.0f}: main process "
+        f"{sampler.peak_pss_main:.0f} MiB, the others {others:.0f} MiB"
+    )
     print(f"output        {size / 2**20:.1f} MiB")
 
 

@@ -55,7 +55,9 @@ class MemorySampler(threading.Thread):
     at least every ``pss_every`` s; PSS never exceeds RSS, so a rise in PSS with no rise in
     RSS is bounded by the RSS figure. The process tree is rescanned every
     ``tree_interval`` s. ``cpu_seconds`` is the sampler thread's own CPU (user + system),
-    which the benchmarks report apart from the pipeline's.
+    which the benchmarks report apart from the pipeline's. ``peak_pss_at`` is when the PSS
+    peak was read (seconds after the sampler started) and ``peak_pss_main`` this process's
+    share of it (MiB).
     """
 
     def __init__(
@@ -74,6 +76,8 @@ class MemorySampler(threading.Thread):
         self.peak_processes = 0
         self.cpu_seconds = 0.0
         self.pss_readings = 0
+        self.peak_pss_at = self.peak_pss_main = 0.0
+        self._start = time.monotonic()
         self._halt = threading.Event()
         self._pids: list[int] = []
         self._tree_at = self._pss_at = -float("inf")
@@ -99,8 +103,11 @@ class MemorySampler(threading.Thread):
         since = now - self._pss_at
         rose = rss > self._rss_at_pss and since >= self.pss_interval
         if force_pss or rose or since >= self.pss_every:
-            pss = sum(_kib(f"/proc/{p}/smaps_rollup", "Pss:") for p in self._pids) / 1024
-            self.peak_pss = max(self.peak_pss, pss)
+            each = {p: _kib(f"/proc/{p}/smaps_rollup", "Pss:") / 1024 for p in self._pids}
+            pss = sum(each.values())
+            if pss > self.peak_pss:
+                self.peak_pss, self.peak_pss_at = pss, now - self._start
+                self.peak_pss_main = each.get(os.getpid(), 0.0)
             self._pss_at, self._rss_at_pss = now, rss
             self.pss_readings += 1
 
