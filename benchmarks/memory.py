@@ -94,9 +94,9 @@ class MemorySampler(threading.Thread):
         now = time.monotonic()
         if now - self._tree_at >= self.tree_interval:
             self._pids, self._tree_at = descendants(os.getpid()), now
-        pages = [_statm_pages(p) for p in self._pids]
-        rss = sum(pages) * _PAGE_KIB / 1024
-        main = _statm_pages(os.getpid()) * _PAGE_KIB / 1024
+        pages = {p: _statm_pages(p) for p in self._pids}
+        rss = sum(pages.values()) * _PAGE_KIB / 1024
+        main = pages.get(os.getpid(), 0) * _PAGE_KIB / 1024
         self.peak_rss = max(self.peak_rss, rss)
         self.peak_main = max(self.peak_main, main)
         self.peak_processes = max(self.peak_processes, len(self._pids))

@@ -1,4 +1,4 @@
-"""Least-recently-used memos filled a batch at a time."""
+"""Least-recently-used memos, filled a key or a batch at a time."""
 
 from __future__ import annotations
 
@@ -36,3 +36,15 @@ def lookup_batch(
     while len(memo) > limit:
         memo.popitem(last=False)
     return out, len(missing)
+
+
+def lookup(memo: OrderedDict[K, V], key: K, compute: Callable[[K], V], limit: int) -> V:
+    """The value of ``key``: found (and marked as used last) or computed and kept, with at
+    most ``limit`` entries kept, the least recently used forgotten first."""
+    if key in memo:
+        memo.move_to_end(key)
+        return memo[key]
+    value = memo[key] = compute(key)
+    if len(memo) > limit:
+        memo.popitem(last=False)
+    return value

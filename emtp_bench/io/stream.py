@@ -154,26 +154,23 @@ class TableWriter:
         must have been packed with the writer's sort key)."""
         if isinstance(table, PackedTable):
             packed = table
-            if packed.num_rows == 0:
-                return
-            if self.sort_key is not None:
-                if packed.sort_key != self.sort_key:
-                    raise EmtpError(
-                        f"{self.path}: packed rows bound by '{packed.sort_key}', "
-                        f"expected '{self.sort_key}'"
-                    )
-                self._check_order(packed.first_key, packed.last_key)
         else:
             self._check_schema(table.schema)
             if table.num_rows == 0:
                 return
-            if self.sort_key is not None:
-                try:
-                    bounds = increasing_bounds(table.column(self.sort_key), self.sort_key)
-                except EmtpError as exc:
-                    raise EmtpError(f"{self.path}: {exc}") from None
-                self._check_order(*bounds)
-            packed = pack_table(table)
+            try:
+                packed = pack_table(table, self.sort_key)
+            except EmtpError as exc:
+                raise EmtpError(f"{self.path}: {exc}") from None
+        if packed.num_rows == 0:
+            return
+        if self.sort_key is not None:
+            if packed.sort_key != self.sort_key:
+                raise EmtpError(
+                    f"{self.path}: packed rows bound by '{packed.sort_key}', "
+                    f"expected '{self.sort_key}'"
+                )
+            self._check_order(packed.first_key, packed.last_key)
         self._buffer.append(packed)
         self._buffered += packed.num_rows
         self.rows += packed.num_rows

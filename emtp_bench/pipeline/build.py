@@ -229,8 +229,7 @@ def _scene_job(
     episode_report = EpisodeReport()
     eps, demos = episodes_for_scene(scene, tasks, rules, split, episodes, seed, episode_report)
     packed = SceneTables.of(scene, tasks, eps, demos).packed()
-    if (releaser := _STATE.get("releaser")) is not None:
-        releaser.tick()
+    _STATE["releaser"].tick()
     return scene.scene_id, packed, task_report, episode_report
 
 

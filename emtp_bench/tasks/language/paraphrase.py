@@ -42,6 +42,7 @@ import numpy as np
 
 from emtp_bench.errors import EmtpError
 from emtp_bench.kb.store import KnowledgeBase
+from emtp_bench.lru import lookup
 from emtp_bench.rng import choice_cdf, draw_index, make_rng
 from emtp_bench.scenes.fixtures import fixture_of
 from emtp_bench.tasks.language.lexicon import LanguageLexicon, Word, language_lexicon
@@ -523,20 +524,20 @@ class Paraphraser:
         words = self.pool(slot, key)
         if scene is None:
             return words
-        cache_key = (slot, key, scene)
-        found = self._scene_fitted.get(cache_key)
-        if found is not None:
-            self._scene_fitted.move_to_end(cache_key)
-            return found
+        return lookup(
+            self._scene_fitted,
+            (slot, key, scene),
+            lambda _key: self._fit_to_scene(words, key, scene),
+            SCENE_POOLS,
+        )
+
+    def _fit_to_scene(self, words: list[Word], key: str, scene: frozenset[str]) -> list[Word]:
         kept = [w for w in words if self.names.names_only(w.phrase, key, scene)]
         if not kept:
             weight = min(w.count for w in words)
             names = [n for n in self.names.candidates(key) if self.names.names_only(n, key, scene)]
             kept = [Word(n, weight, "name") for n in names[:1]]
-        found = self._scene_fitted[cache_key] = kept or words
-        if len(self._scene_fitted) > SCENE_POOLS:
-            self._scene_fitted.popitem(last=False)
-        return found
+        return kept or words
 
     def _wordnet_words(self, slot: str, key: str, words: list[Word]) -> list[Word]:
         if self.synonyms is None:
